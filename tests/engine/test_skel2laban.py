@@ -87,26 +87,26 @@ def noisy(motion, degrees: float, seed: int = 0):
     return out
 
 
-@cache
+NOISE_SEEDS = range(5)
+
+
 def noise_rate() -> float:
+    """The share of codes that come back from noisy exports, pooled over
+    NOISE_SEEDS draws of the noise (one draw can be lucky or unlucky)."""
     total = right = 0
-    for name in UNIT_PARTS:
-        _, exported = unit_motion(name)
-        clean = round_trip(name)
-        for (_, want, got_clean), (_, _, got) in zip(
-            clean, round_trip(name, noisy(exported, NOISE_DEG)), strict=True
-        ):
-            if want == got_clean:  # the cells the clean round trip recovers
-                total += 1
-                right += got == want
+    for seed in NOISE_SEEDS:
+        for name in UNIT_PARTS:
+            _, exported = unit_motion(name)
+            clean = round_trip(name)
+            for (_, want, got_clean), (_, _, got) in zip(
+                clean, round_trip(name, noisy(exported, NOISE_DEG, seed)), strict=True
+            ):
+                if want == got_clean:  # the cells the clean round trip recovers
+                    total += 1
+                    right += got == want
     return right / total
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="3° noise on every joint shakes the feet by centimetres (contact) and the "
-    "phase; see docs/skel2laban.md",
-)
 def test_codes_come_back_under_rotation_noise_at_98_percent():
     assert noise_rate() >= 0.98
 

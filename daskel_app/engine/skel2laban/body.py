@@ -9,9 +9,10 @@ positions carry no twist, so none is read).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 from scipy.spatial.transform import Rotation
 
 from daskel_app.errors import FormatError
@@ -85,6 +86,31 @@ class BodySignals:
     @property
     def frame_count(self) -> int:
         return self.facing.shape[0]
+
+    def smoothed(self, sigma: float) -> BodySignals:
+        """These signals smoothed in time by a Gaussian of `sigma` frames (a copy):
+        what the beats and the foot contacts are read from, since a capture's
+        noise shakes the feet by centimetres a frame and their speed with them."""
+        if sigma <= 0:
+            return self
+
+        def g(x: np.ndarray) -> np.ndarray:
+            return gaussian_filter1d(x, sigma, axis=0, mode="nearest")
+
+        feet = {
+            s: Foot(*(g(x) for x in (f.ankle, f.toe, f.hip, f.knee))) for s, f in self.feet.items()
+        }
+        return replace(
+            self,
+            lines={n: g(v) for n, v in self.lines.items()},
+            facing=g(self.facing),
+            pelvis=g(self.pelvis),
+            feet=feet,
+            joints=g(self.joints),
+            twists={n: g(v) for n, v in self.twists.items()},
+            hinge_twists={n: g(v) for n, v in self.hinge_twists.items()},
+            torso=None if self.torso is None else g(self.torso),
+        )
 
 
 def _facing_from_hips(left_hip: np.ndarray, right_hip: np.ndarray) -> np.ndarray:

@@ -2,8 +2,8 @@
 
 Two ways, as in DASKEL and the Microsoft Labanotation Suite:
 - at a given tempo: one keyframe a beat, with the phase (where beat 0 falls)
-  taken from the motion: the offset whose beats best hit the peaks of the
-  energy below;
+  taken from the motion: the offset whose beats best explain the joint paths
+  as straight moves from beat to beat (`beat_phase`);
 - automatically: the peaks of an energy of the motion, the suite's "total"
   method: smoothed acceleration minus velocity, summed over the joints. A
   movement that arrives at its target (performing time) slows down and turns
@@ -15,6 +15,7 @@ Times are in frames unless said; the energy is `(frames,)`, dimensionless.
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import solve_banded
 from scipy.ndimage import gaussian_filter1d
 from scipy.signal import find_peaks
 
@@ -23,6 +24,7 @@ MIN_BEAT_SECONDS = 0.3  # the shortest beat automatic keyframes allow
 PEAK_PROMINENCE = 0.25  # of the energy's standard deviation
 MAX_BEAT_SECONDS = 3.0  # the longest beat automatic keyframes look for
 MIN_REPEAT = 0.3  # autocorrelation above which the energy has a beat
+PHASE_WINDOW = 1  # frames either side of the paths' phase that the energy may move it
 
 
 def motion_energy(joints: np.ndarray, fps: float) -> np.ndarray:
@@ -42,19 +44,23 @@ def motion_energy(joints: np.ndarray, fps: float) -> np.ndarray:
     return accel - speed
 
 
-def beat_frames(energy: np.ndarray, fps: float, bpm: float) -> np.ndarray:
-    """Keyframes `(K,)` float frames at `bpm`: every beat from the phase that the
-    energy's peaks give, through the last frame."""
-    n = energy.shape[0]
+def beat_frames(paths: np.ndarray, energy: np.ndarray, fps: float, bpm: float) -> np.ndarray:
+    """Keyframes `(K,)` float frames at `bpm`: every beat from the motion's phase
+    through the last frame; frame 0 is a keyframe too.
+
+    The phase is found in two steps: the paths `(frames, ...)` give it to about a
+    frame in a way that noise does not shake (`beat_phase`); the energy
+    `(frames,)` then places it on the frame, within PHASE_WINDOW of that, where
+    the motion turns most sharply."""
+    n = paths.shape[0]
     period = 60.0 / bpm * fps
     if n < 2:
         return np.zeros(1)
-    steps = max(int(np.ceil(period)), 1)
-    phases = np.arange(steps, dtype=float)
-    phases = phases[phases < period - 1e-9]
+    coarse = round(beat_phase(paths, period))
     frames = np.arange(n, dtype=float)
     best, best_score = 0.0, -np.inf
-    for phase in phases:  # one candidate per frame of one beat: a short loop
+    for shift in range(-PHASE_WINDOW, PHASE_WINDOW + 1):
+        phase = (coarse + shift) % period
         beats = np.arange(phase, n - 1 + 1e-9, period)
         score = float(np.interp(beats, frames, energy).mean())
         if score > best_score + 1e-9:
@@ -63,6 +69,89 @@ def beat_frames(energy: np.ndarray, fps: float, bpm: float) -> np.ndarray:
     if best > 0.5:
         keys = np.concatenate([[0.0], keys])
     return keys
+
+
+def beat_phase(paths: np.ndarray, period: float) -> float:
+    """The frame, in `[0, period)`, where beat 0 falls: the phase whose beats
+    best explain the paths `(frames, ...)` (any coordinates) as straight moves from
+    beat to beat (the least squares residual of a piecewise-linear fit with
+    breaks on the beats). Movements end on their beat (performing time), so
+    the paths turn there. Noise on the paths adds about the same residual to
+    every phase, so the choice stands up to it, where the peaks of an energy
+    of accelerations do not (accelerations amplify noise)."""
+    n = paths.shape[0]
+    flat = paths.reshape(n, -1)
+    flat = flat - flat.mean(axis=0)
+    phases = np.arange(max(int(np.ceil(period)), 1), dtype=float)
+    phases = phases[phases < period - 1e-9]
+    total = float(np.sum(flat * flat))
+    residuals = np.empty(phases.size)
+    sums = _Sums(flat)
+    for c, phase in enumerate(phases):  # one candidate per frame of one beat: a short loop
+        knots = np.arange(phase, n - 1, period)
+        if knots.size == 0 or knots[0] > 0.5:
+            knots = np.concatenate([[0.0], knots])
+        if n - 1 - knots[-1] > 0.5:
+            knots = np.concatenate([knots, [n - 1.0]])
+        else:
+            knots[-1] = n - 1.0
+        residuals[c] = total - sums.explained(knots)
+    best = int(np.argmin(residuals))
+    if phases.size < 3:
+        return float(phases[best])
+    # between frames: the vertex of the parabola through the best and its neighbours
+    # (the phases go round: the last frame of a beat is next to the first)
+    before, here, after = residuals[[best - 1, best, (best + 1) % phases.size]]
+    curve = before - 2.0 * here + after
+    shift = 0.5 * (before - after) / curve if curve > 0 else 0.0
+    return float((phases[best] + np.clip(shift, -0.5, 0.5)) % period)
+
+
+class _Sums:
+    """Prefix sums of paths `(frames, D)` and of the frame times them, so that a
+    piecewise-linear fit costs a sum per piece instead of one per frame."""
+
+    def __init__(self, flat: np.ndarray) -> None:
+        n = flat.shape[0]
+        self.n = n
+        self.t = np.arange(n, dtype=float)
+        self.y = np.zeros((n + 1, flat.shape[1]))
+        np.cumsum(flat, axis=0, out=self.y[1:])
+        self.ty = np.zeros_like(self.y)
+        np.cumsum(self.t[:, None] * flat, axis=0, out=self.ty[1:])
+        self.c = np.concatenate([[0.0], np.cumsum(self.t)])
+        self.cc = np.concatenate([[0.0], np.cumsum(self.t * self.t)])
+
+    def explained(self, knots: np.ndarray) -> float:
+        """How much of `sum(flat**2)` the least-squares piecewise-linear fit with
+        breaks at `knots` (increasing float frames from 0 to the last) explains:
+        `rhs · coef` of its normal equations, tridiagonal for the hat basis. A
+        frame at `knots[k] <= t < knots[k + 1]` weighs `w` on knot k + 1 and
+        `1 - w` on knot k, `w = (t - knots[k]) / (knots[k + 1] - knots[k])`."""
+        m = knots.size
+        bounds = np.searchsorted(self.t, knots[:-1], side="left")
+        bounds = np.append(bounds, self.n)
+        lo, hi = bounds[:-1], bounds[1:]
+        start, length = knots[:-1], np.diff(knots)
+        y = self.y[hi] - self.y[lo]  # per piece: sum of the paths
+        ty = self.ty[hi] - self.ty[lo]  # and of frame × path
+        count = (hi - lo).astype(float)
+        t1 = self.c[hi] - self.c[lo]
+        t2 = self.cc[hi] - self.cc[lo]
+        wy = (ty - start[:, None] * y) / length[:, None]
+        w1 = (t1 - start * count) / length
+        w2 = (t2 - 2.0 * start * t1 + start * start * count) / (length * length)
+        rhs = np.zeros((m, y.shape[1]))
+        rhs[:-1] += y - wy
+        rhs[1:] += wy
+        bands = np.zeros((3, m))
+        bands[1, :-1] += count - 2.0 * w1 + w2
+        bands[1, 1:] += w2
+        bands[1] += 1e-12
+        bands[0, 1:] = w1 - w2
+        bands[2, :-1] = w1 - w2
+        coef = solve_banded((1, 1), bands, rhs)
+        return float(np.sum(rhs * coef))
 
 
 def beat_period(energy: np.ndarray, fps: float) -> float | None:

@@ -23,11 +23,17 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 from daskel_app.engine.skel2laban.body import SIDES, BodySignals, read_signals
-from daskel_app.engine.skel2laban.keyframes import auto_keyframes, beat_frames, motion_energy
+from daskel_app.engine.skel2laban.keyframes import (
+    SMOOTH_SECONDS,
+    auto_keyframes,
+    beat_frames,
+    motion_energy,
+)
 from daskel_app.engine.skel2laban.quantize import (
     body_frame,
     quantize_direction,
@@ -119,18 +125,23 @@ def _snap(beats: np.ndarray) -> np.ndarray:
     return out - out[0]
 
 
-def keyframes_of(sig: BodySignals, bpm: float | None) -> tuple[np.ndarray, np.ndarray, float]:
-    """Keyframes `(K,)` int frames, their beats `(K,)` and the tempo in bpm."""
-    energy = motion_energy(sig.joints, sig.fps)
+def keyframes_of(
+    sig: BodySignals, smooth: BodySignals, bpm: float | None
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Keyframes `(K,)` int frames, their beats `(K,)` and the tempo in bpm.
+
+    At a tempo the phase is read from the smoothed signals `smooth`; without
+    one, the energy's peaks are found on the raw ones (it smooths them itself)."""
     n = sig.frame_count
     if bpm is not None:
         period = 60.0 / bpm * sig.fps
-        keys = beat_frames(energy, sig.fps, bpm)
+        energy = motion_energy(sig.joints, sig.fps)
+        keys = beat_frames(_phase_paths(smooth), energy, sig.fps, bpm)
         frames = np.clip(np.round(keys).astype(int), 0, n - 1)
         beats = _snap(keys / period)
         keep = np.concatenate([[True], np.diff(frames) > 0])
         return frames[keep], beats[keep], float(bpm)
-    frames = auto_keyframes(energy, sig.fps)
+    frames = auto_keyframes(motion_energy(sig.joints, sig.fps), sig.fps)
     if frames.size > 2:
         period = float(np.median(np.diff(frames)))
     else:
@@ -140,41 +151,68 @@ def keyframes_of(sig: BodySignals, bpm: float | None) -> tuple[np.ndarray, np.nd
     return frames, _snap(frames / period), tempo
 
 
+def _phase_paths(sig: BodySignals) -> np.ndarray:
+    """What the beats' phase is read from `(frames, P)`: every part's direction
+    (unit vectors: a part turns through as much of these whatever its length),
+    its twist (radians: a turn about its own line changes no direction), and the
+    feet and the pelvis, in metres (they travel about a metre a second)."""
+    units = [_unit(v) for v in sig.lines.values()]
+    feet = [x for f in sig.feet.values() for x in (f.ankle, f.toe)]
+    columns = [np.concatenate([*units, *feet, sig.pelvis], axis=1)]
+    columns += [np.nan_to_num(t)[:, None] for t in sig.twists.values()]
+    return np.concatenate(columns, axis=1)
+
+
 def motion_to_score(
     motion: Motion | PositionMotion,
     bpm: float | None = None,
     title: str = "Notated motion",
     *,
     frame: str = "facing",
+    progress: Callable[[float], None] | None = None,
 ) -> Score:
     """Skel2Laban: the Score of a motion, at `bpm` (beats from its phase), or with
     beats found from the motion's energy when `bpm` is None.
 
     frame: "facing" (DESIGN.md: forward/back/left/right in the body-facing frame,
     up/down global) or "torso" (the Microsoft suite's frame of the shoulders and
-    the mid spine, for comparing with its output; Kinect captures only)."""
+    the mid spine, for comparing with its output; Kinect captures only).
+    progress: called as `progress(fraction)`, 0–1 of the work done, between the
+    steps and about every 64 keyframes within them, last with 1.0; whatever it
+    raises stops the notation (a cancelled job's check)."""
+    report = progress if progress is not None else _no_progress
     if frame not in ("facing", "torso"):
         raise DaskelError(f"unknown frame {frame!r} (facing, torso)")
     if bpm is not None and not (math.isfinite(bpm) and bpm > 0):
         raise DaskelError(f"tempo {bpm!r} must be a positive number of bpm")
     if motion.frame_count < 2:
         raise DaskelError("a motion of fewer than two frames has nothing to notate")
+    report(0.0)
     sig = read_signals(motion)
+    report(0.5)
     if frame == "torso" and sig.torso is None:
         raise DaskelError("the torso frame needs a Kinect v2 capture (SpineMid, shoulders)")
     if frame == "facing":
         sig.torso = None
-    frames, beats, tempo = keyframes_of(sig, bpm)
+    smooth = sig.smoothed(SMOOTH_SECONDS * sig.fps)
+    frames, beats, tempo = keyframes_of(sig, smooth, bpm)
     if frames.size < 2:
         raise DaskelError("the motion is too short for one beat")
+    report(0.6)
     writer = _Writer(beats)
-    start = _notate_gestures(sig, frames, writer)
-    support_start = _notate_supports(sig, frames, writer)
+    start = _notate_gestures(sig, frames, writer, lambda f: report(0.6 + 0.3 * f))
+    support_start = _notate_supports(smooth, frames, writer)
+    report(0.95)
     start.update(support_start)
     score = Score(title, tempo, 4, starting_position=start)
     for m in writer.movements():
         score.add(m)
+    report(1.0)
     return score
+
+
+def _no_progress(fraction: float) -> None:
+    pass
 
 
 def part_frame(sig: BodySignals, vectors: np.ndarray, frames: np.ndarray) -> np.ndarray:
@@ -198,7 +236,12 @@ def _interval_travel(units: np.ndarray, frames: np.ndarray) -> np.ndarray:
     return out
 
 
-def _notate_gestures(sig: BodySignals, frames: np.ndarray, w: _Writer) -> dict[str, int]:
+def _notate_gestures(
+    sig: BodySignals,
+    frames: np.ndarray,
+    w: _Writer,
+    progress: Callable[[float], None] = _no_progress,
+) -> dict[str, int]:
     units = {p: _unit(v) for p, v in sig.lines.items()}
     local = {p: part_frame(sig, units[p][frames], frames) for p in units}
     codes = {p: quantize_direction(local[p]) for p in units}
@@ -222,6 +265,8 @@ def _notate_gestures(sig: BodySignals, frames: np.ndarray, w: _Writer) -> dict[s
             state[p] = FOLLOW
     twisted = _notate_twists(sig, frames, w)
     for i in range(1, k):
+        if i % 64 == 0:
+            progress(i / k)
         wrote: dict[str, bool] = {}
         for p in PROXIMAL:
             c = int(codes[p][i])

@@ -14,12 +14,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 
 from daskel_app.engine.skel2laban.body import SIDES, BodySignals
 from daskel_app.engine.skel2laban.quantize import body_frame
 
 CONTACT_HEIGHT = 0.03  # metres above standing height
 CONTACT_SPEED = 0.6  # metres per second, horizontal
+SPEED_SMOOTH_SECONDS = 0.05  # Gaussian σ on the foot paths before their speed
 WEIGHT_MARGIN = 0.05  # metres: both feet carry weight where the pelvis is about as near each
 RELEVE_RAISE = 0.03  # metres the ankle rises above standing: high
 PLIE_BEND = np.radians(35.0)  # knee bend: low
@@ -82,10 +84,14 @@ def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | N
         speed = np.zeros(f.toe.shape[0])
         if speed.size > 1:
             # a pivot turns the foot about its ankle or its ball: the slower one stays
-            speeds = [
-                np.linalg.norm(np.gradient(x[:, [0, 2]], axis=0), axis=1) / dt
+            # a speed is a difference of positions: it is smoothed again, as
+            # differences amplify what noise the positions still have
+            sigma = SPEED_SMOOTH_SECONDS * sig.fps
+            paths = [
+                gaussian_filter1d(x[:, [0, 2]], sigma, axis=0, mode="nearest")
                 for x in (f.ankle, f.toe)
             ]
+            speeds = [np.linalg.norm(np.gradient(p, axis=0), axis=1) / dt for p in paths]
             speed = np.minimum(*speeds)
         contact[s] = near & (speed < CONTACT_SPEED)
         near_floor[s] = near
