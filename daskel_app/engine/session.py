@@ -432,7 +432,7 @@ def _foot_rows(plan: FootstepPlan, side: str) -> tuple[np.ndarray, np.ndarray]:
     seg = _segment_arrays(plan.feet[side])
     exact = np.column_stack(
         [seg["kind"], seg["t0"], seg["t1"], seg["yaw0"], seg["yaw1"]]
-        + [seg["releve0"], seg["releve1"], seg["lift"]]
+        + [seg["releve0"], seg["releve1"], seg["lift"], seg["bow"]]
     )
     where = np.hstack([seg["p0"], seg["p1"]])
     return exact, where

@@ -43,6 +43,14 @@ STEP_HIGH_FACTOR = 0.6  # on the balls of the feet
 PLIE_DEPTH = 0.12  # fraction of the leg length the pelvis lowers in plié
 RELEVE_HEIGHT = 0.07  # metres the heels rise in relevé
 SWING_LIFT = 0.06  # metres the ankle lifts mid-swing
+# A step that would put a foot across the other's line (a crossing step: the left
+# foot to the right of the right one, or less than CROSS_GAP to its left) lands
+# CROSS_CLEARANCE in front of the other foot (behind, for a step with a backward
+# part), so the legs pass each other rather than through each other. Skel2Laban
+# takes that clearance out again when it reads the step (supports.read_feet).
+CROSS_GAP = 0.12  # metres, sideways between the ankles
+SWING_CLEARANCE = 0.18  # metres a swinging ankle keeps from the other, bowing out
+CROSS_CLEARANCE = 0.2  # metres, forward or back
 PELVIS_SWAY = 0.8  # how far toward the supporting foot the pelvis moves sideways
 MAX_FLIGHT_RISE = 0.6
 FLIGHT_LEAP_GAIN = 0.8  # a leap or running step is up to this much longer than a step
@@ -60,7 +68,9 @@ class FootSegment:
 
     p0, p1: ground points under the ankle (y = 0 plane, world metres);
     yaw0, yaw1: the foot's heading (radians about +y); releve0/1: heel raise
-    (metres) at each end; lift: the ankle's extra height mid-way (metres).
+    (metres) at each end; lift: the ankle's extra height mid-way (metres);
+    bow: for a swing, the ankle's sideways detour mid-way `(3,)` metres (a swing
+    that would brush the other leg bows out around it).
     """
 
     t0: float
@@ -73,6 +83,7 @@ class FootSegment:
     releve0: float = 0.0
     releve1: float = 0.0
     lift: float = 0.0
+    bow: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 @dataclass
@@ -317,13 +328,16 @@ class _Planner:
             hop = frozenset(sides) <= self.took_off_from
             gain = FLIGHT_HOP_GAIN if hop else FLIGHT_LEAP_GAIN
             reach += gain * min(self.flight_seconds / FLIGHT_FULL_SECONDS, 1.0)
+        crossing = np.zeros(3)  # how far a crossing step's foot lands off its line
         for m, s in zip(group, sides, strict=True):
             lv = level_of(m.code)
             levels.append(lv)
             step = _yaw_apply(self.facing, reach * step_vector(m.code, self.L))
             if len(group) == 1:
                 new_centre = self.centre + step
-                targets[s] = new_centre + _yaw_apply(self.facing, self.lateral[s])
+                on_line = new_centre + _yaw_apply(self.facing, self.lateral[s])
+                targets[s] = self._clear_of_other_foot(s, on_line, step)
+                crossing = targets[s] - on_line
             else:
                 targets[s] = self.centre + step + _yaw_apply(self.facing, self.lateral[s])
         if len(group) == 2:
@@ -385,6 +399,7 @@ class _Planner:
                     lift_at = a
                     t_contact = a + 0.5 * d
                 lift = SWING_LIFT + self._crossing_lift(s, target)
+                bow = self._swing_bow(s, target, step)
                 self._foot(
                     s,
                     FootSegment(
@@ -398,6 +413,7 @@ class _Planner:
                         self.releve[s],
                         releve,
                         lift,
+                        bow,
                     ),
                 )
                 self._foot(
@@ -468,6 +484,8 @@ class _Planner:
         else:
             s = sides[0]
             ground = new_centre + PELVIS_SWAY * _yaw_apply(self.facing, self.lateral[s])
+            # over a crossed foot: the weight goes where the foot went
+            ground = ground + crossing
             self.weight = frozenset([s])
         # the free foot rises off its heel only with the step; its relevé stays otherwise
         self.plan.weight.append((b, self.weight))
@@ -510,6 +528,53 @@ class _Planner:
         self.feet[o] = closed
         self.foot_yaw[o] = self.facing
         self.releve[o] = 0.0
+
+    def _clear_of_other_foot(self, s: str, target: np.ndarray, step: np.ndarray) -> np.ndarray:
+        """`target` for foot `s`, moved CROSS_CLEARANCE in front of the other foot
+        (behind, when `step` has a backward part) when it crosses the other foot's
+        line and stays there (it carries weight: a free foot travels with the body
+        and closes beside this one instead). The centre of the body is not moved:
+        the next steps go on from it."""
+        o = "right" if s == "left" else "left"
+        if o not in self.weight:
+            return target
+        other = self.feet[o]
+        left = _yaw_apply(self.facing, np.array([1.0, 0.0, 0.0]))
+        forward = _yaw_apply(self.facing, np.array([0.0, 0.0, 1.0]))
+        gap = (1.0 if s == "left" else -1.0) * float((target - other) @ left)
+        if gap >= CROSS_GAP:
+            return target
+        behind = float(step @ forward) < -1e-9
+        return target + (-CROSS_CLEARANCE if behind else CROSS_CLEARANCE) * forward
+
+    def _swing_bow(self, s: str, target: np.ndarray, step: np.ndarray) -> np.ndarray:
+        """The detour `(3,)` of a swing from where foot `s` stands to `target` that
+        keeps its ankle SWING_CLEARANCE from the other ankle: across the path, away
+        from the other foot (in front of it when the path runs through it, behind
+        for a step with a backward part); zero when the path stays clear, or when
+        the other foot is free (it travels with the body too)."""
+        o = "right" if s == "left" else "left"
+        if o not in self.weight:
+            return np.zeros(3)
+        other = self.feet[o]
+        a = self.feet[s]
+        ab = target - a
+        length2 = float(ab @ ab)
+        t = 0.0 if length2 < 1e-12 else float(np.clip((other - a) @ ab / length2, 0.0, 1.0))
+        away = a + t * ab - other
+        away[1] = 0.0
+        if length2 > 1e-12:
+            away -= (away @ ab) / length2 * ab  # across the path only
+        gap = float(np.linalg.norm(away))
+        if gap >= SWING_CLEARANCE or length2 < 1e-12:
+            return np.zeros(3)
+        if gap < 1e-6:
+            forward = _yaw_apply(self.facing, np.array([0.0, 0.0, 1.0]))
+            away = -forward if float(step @ forward) < -1e-9 else forward
+            gap = 0.0
+        else:
+            away = away / gap
+        return (SWING_CLEARANCE - gap) * away
 
     def _crossing_lift(self, s: str, target: np.ndarray) -> float:
         """Extra lift when the swing passes close by the other foot (a crossing step)."""
@@ -614,6 +679,7 @@ def _segment_arrays(segments: list[FootSegment]) -> dict[str, np.ndarray]:
         "releve0": np.array([g.releve0 for g in segments]),
         "releve1": np.array([g.releve1 for g in segments]),
         "lift": np.array([g.lift for g in segments]),
+        "bow": np.array([g.bow for g in segments]).reshape(-1, 3),
         "after_swing": np.concatenate([[False], kinds[:-1] == _SWING]),
     }
 
@@ -650,6 +716,7 @@ def sample_plan(plan: FootstepPlan, beats: np.ndarray) -> SupportSamples:
         r0, r1 = seg["releve0"][idx], seg["releve1"][idx]
         releve[s] = r0 + (r1 - r0) * e
         swing, air = kind == _SWING, kind == _AIR
+        ground[s] += np.where(swing, np.sin(np.pi * f), 0.0)[:, None] * seg["bow"][idx]
         lift[s] = np.where(swing, seg["lift"][idx] * np.sin(np.pi * f), 0.0)
         lift[s] = np.where(air, rise + 0.1 * np.sin(np.pi * f), lift[s])
         planted[s] = np.where(swing, (f <= 0.0) | (f >= 1.0), np.where(air, f >= 1.0, True))

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
+from daskel_app.engine.laban2skel.footsteps import CROSS_CLEARANCE, CROSS_GAP
 from daskel_app.engine.skel2laban.body import SIDES, BodySignals
 from daskel_app.engine.skel2laban.quantize import body_frame
 
@@ -45,6 +46,28 @@ class FeetState:
 def _unit(v: np.ndarray) -> np.ndarray:
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     return np.divide(v, n, out=np.zeros_like(v), where=n > 1e-12)
+
+
+def _uncrossed(feet, estimates: dict, c: np.ndarray, sn: np.ndarray) -> dict:
+    """The centre estimates with a crossing step's clearance taken out.
+
+    Laban2Skel lands a foot that crosses the other's line (less than CROSS_GAP
+    to its side of it, or past it) CROSS_CLEARANCE in front of the other foot, or
+    behind it, so the legs pass each other (footsteps.py). That offset is room
+    for the legs, not travel of the body: up to CROSS_CLEARANCE of the crossed
+    foot's forward or backward offset from the other foot is not counted in the
+    centre the steps are read from. The weight is still read from where the
+    feet are."""
+    left_axis = np.stack([c, np.zeros_like(c), -sn], axis=1)  # the dancer's left, world
+    forward = np.stack([sn, np.zeros_like(c), c], axis=1)
+    out = {}
+    for s, sign in (("left", 1.0), ("right", -1.0)):
+        rel = feet[s].ankle - feet["right" if s == "left" else "left"].ankle
+        gap = sign * np.sum(rel * left_axis, axis=1)
+        ahead = np.sum(rel * forward, axis=1)
+        clearance = np.sign(ahead) * np.minimum(np.abs(ahead), CROSS_CLEARANCE)
+        out[s] = estimates[s] - np.where(gap < CROSS_GAP, clearance, 0.0)[:, None] * forward
+    return out
 
 
 def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | None) -> FeetState:
@@ -124,6 +147,7 @@ def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | N
     far = {s: np.where(contact[s], dist[s], np.inf) for s in SIDES}
     nearest = np.minimum(far["left"], far["right"])
     weight = {s: contact[s] & (far[s] <= nearest + WEIGHT_MARGIN) for s in SIDES}
+    estimates = _uncrossed(feet, estimates, c, sn)
     wl, wr = weight["left"][:, None], weight["right"][:, None]
     count = wl.astype(float) + wr
     centre = np.where(

@@ -1,0 +1,84 @@
+"""Crossing steps: a foot stepping across the other's line passes the other leg
+instead of going through it (issue #3), and Skel2Laban still reads the step.
+
+The legs are the polylines hip → knee → ankle of the solved motion. The
+default figure draws a knee 0.046 m in radius (ui/viewport/figure.py), so two
+legs whose centre lines come closer than about 0.09 m overlap on screen; before
+crossing steps were routed, a left foot stepping to the right of the right
+one brought the shins to 1 mm of each other."""
+
+import numpy as np
+import pytest
+
+from daskel_app.engine.laban2skel.solve import score_to_motion
+from daskel_app.engine.skel2laban import motion_to_score
+from daskel_app.notation.score import Movement, Score
+from daskel_app.notation.symbols import Direction, Level, direction_code
+from daskel_app.skeleton.dancer import map_parts
+
+LEG_CLEARANCE = 0.09  # metres between the legs' centre lines: two knee radii
+
+
+def leg_distance(motion) -> np.ndarray:
+    """Per frame, the least distance between the two legs' centre lines."""
+    parts = map_parts(motion.skeleton)
+    pos = motion.world_positions()
+    s = np.linspace(0.0, 1.0, 21)[None, :, None]
+
+    def leg(side: str) -> np.ndarray:
+        hip = pos[:, parts[f"leg_{side}"].base]
+        knee = pos[:, parts[f"lower_leg_{side}"].base]
+        ankle = pos[:, parts[f"lower_leg_{side}"].end]
+        upper = hip[:, None] + (knee - hip)[:, None] * s
+        lower = knee[:, None] + (ankle - knee)[:, None] * s
+        return np.concatenate([upper, lower], axis=1)
+
+    left, right = leg("left"), leg("right")
+    gaps = np.linalg.norm(left[:, :, None] - right[:, None, :], axis=3)
+    return gaps.min(axis=(1, 2))
+
+
+def crossing(first: str, direction: Direction) -> Score:
+    """`first` foot steps `direction`, the other foot follows it, then `first`
+    steps `direction` again: the second step crosses."""
+    other = "right" if first == "left" else "left"
+    code = direction_code(direction, Level.MIDDLE)
+    moves = [(first, 0.0), (other, 1.0), (first, 2.0)]
+    return Score("crossing", 60, 4, [Movement(f"support_{s}", code, t, 1.0) for s, t in moves])
+
+
+CASES = [
+    ("right", Direction.LEFT),  # the right foot crosses to the left: both ways round
+    ("left", Direction.RIGHT),
+    ("left", Direction.RIGHT_BACKWARD),
+    ("right", Direction.LEFT_FORWARD),
+]
+
+
+@pytest.mark.parametrize(("first", "direction"), CASES, ids=lambda c: getattr(c, "name", c))
+def test_the_legs_pass_each_other_in_a_crossing_step(first, direction):
+    motion = score_to_motion(crossing(first, direction), fps=30)
+    assert leg_distance(motion).min() >= LEG_CLEARANCE
+
+
+@pytest.mark.parametrize(
+    ("direction", "in_front"), [(Direction.RIGHT, True), (Direction.RIGHT_BACKWARD, False)]
+)
+def test_a_crossing_foot_lands_in_front_or_behind_the_other(direction, in_front):
+    # a side step crosses in front; a step with a backward part crosses behind
+    motion = score_to_motion(crossing("left", direction), fps=30)
+    parts = map_parts(motion.skeleton)
+    end = motion.world_positions()[-1]
+    left = end[parts["lower_leg_left"].end]
+    right = end[parts["lower_leg_right"].end]
+    assert left[0] < right[0]  # crossed: the left ankle is right of the right one (+x is left)
+    ahead = left[2] - right[2]  # the dancer faces +z
+    assert (ahead > 0.1) if in_front else (ahead < -0.1)
+
+
+def test_skel2laban_reads_a_crossing_side_step_as_a_side_step():
+    score = crossing("left", Direction.RIGHT)
+    notated = motion_to_score(score_to_motion(score, fps=30), bpm=60)
+    crossed = notated.at("support_left", 2.5)
+    assert crossed is not None
+    assert crossed.code == direction_code(Direction.RIGHT, Level.MIDDLE)
