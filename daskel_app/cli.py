@@ -253,7 +253,8 @@ def _suffix(path: str) -> str:
 
 
 def _convert_ew(args: argparse.Namespace) -> int:
-    """EW score → EW score or L-system (the pose it ends in); L-system → L-system."""
+    """EW score → EW score or L-system (the pose it ends in); L-system → L-system;
+    Labanotation score → L-system (the pose it ends in) and back (a starting position)."""
     from daskel_app.errors import FormatError
     from daskel_app.notation.ew.lsystem import LSystem, read_lsystem, write_lsystem
     from daskel_app.notation.ew.text import read_ew_score, write_ew_score
@@ -265,10 +266,29 @@ def _convert_ew(args: argparse.Namespace) -> int:
         write_lsystem(LSystem.from_pose(read_ew_score(args.input).poses()[-1]), args.output)
     elif src == ".lsys" and dst == ".lsys":
         write_lsystem(read_lsystem(args.input), args.output)
+    elif src not in EW_SUFFIXES and dst == ".lsys":  # a Labanotation score: the pose it ends in
+        from daskel_app.engine.laban_lsystem import score_to_lsystem
+        from daskel_app.notation.formats import load_score
+
+        score = load_score(args.input)
+        write_lsystem(score_to_lsystem(score, score.length_beats), args.output)
+        print(f"{args.input} → {args.output}: the pose at beat {score.length_beats:g} (the end)")
+        return EXIT_OK
+    elif src == ".lsys" and dst not in EW_SUFFIXES:  # the pose as a score's starting position
+        from pathlib import Path
+
+        from daskel_app.engine.laban_lsystem import lsystem_to_score
+        from daskel_app.notation.formats import save_score
+
+        score = lsystem_to_score(read_lsystem(args.input), title=Path(args.input).stem)
+        save_score(score, args.output)
+        parts = len(score.starting_position)
+        print(f"{args.input} → {args.output}: a starting position of {parts} parts")
+        return EXIT_OK
     else:
         raise FormatError(
             f"cannot convert {src or '(no extension)'} to {dst or '(no extension)'}: "
-            "EW scores convert to .ew and .lsys (Labanotation ⇄ EW is not there yet)",
+            "EW scores convert to .ew and .lsys, Labanotation scores to and from .lsys",
             path=args.output,
         )
     print(f"{args.input} → {args.output}")
