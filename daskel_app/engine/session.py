@@ -3,11 +3,21 @@ only what the edit touches (DESIGN.md, "Layers").
 
 - Gesture keyframes are solved per beat. An edit changes the tracks of the
   parts it touches (and of the parts that follow them in a limb); only the
-  keyframes inside the beats where those tracks differ are solved again, and
-  only the frames between the keyframes around them are posed again.
-- Supports accumulate position: the footstep plan is planned again, and where
-  the new plan is the old one moved by a constant translation (a changed step
-  shifts every later step), the later frames are translated, not re-solved.
+  keyframes inside the beats where those tracks differ are solved again (for
+  old keyframes, only the joint groups the edit moves), refinement splits are
+  made again only between the keys around them (the old splits solved in the
+  same batch, ready), and only the frames between the keyframes around them
+  are posed again. The keyframe arrays are written in place where the count
+  of keyframes stays the same.
+- The supporting legs' IK (solve.LegPoses: planted feet, foot roll, the
+  lowered pelvis, FABRIK + PBD) depends on the footstep plan and the leg
+  gestures' timing, not on the keyframes: it is kept for every frame, and a
+  gesture edit that changes neither only blends the new keyframes into it.
+- Supports accumulate position: the footstep plan is planned again, resuming
+  from the first changed support and stopping where the planner's state is the
+  old one moved along the floor (footsteps._Replay), and where the new plan is
+  the old one moved by a constant translation (a changed step shifts every
+  later step), the later frames are translated, not re-solved.
 
 The result equals a full solve of the edited score (tests check this on random
 edit sequences). Listening to the Score is all it takes: edit the Score, then
@@ -21,19 +31,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from daskel_app.engine.laban2skel.footsteps import FootstepPlan, _segment_arrays, plan_footsteps
+from daskel_app.engine.laban2skel.footsteps import (
+    FootstepPlan,
+    foot_arrays,
+    pelvis_keys,
+    plan_footsteps,
+)
 from daskel_app.engine.laban2skel.rig import SIDES, Rig
 from daskel_app.engine.laban2skel.solve import (
     PART_GROUPS,
     TAIL_BEATS,
     Keyframes,
+    finish_legs,
     frame_beats,
     group_joints,
     interpolate_keyframes,
     leg_gesture_weight,
-    pose_frames,
+    legs_follow_plan_alone,
     refine_keyframes,
     solve_gesture_poses,
+    support_legs,
 )
 from daskel_app.engine.laban2skel.tracks import (
     GESTURE_PARTS,
@@ -84,6 +101,7 @@ class LiveSession:
         self._pending: list[ScoreChange] = []
         self.last_report = UpdateReport(0, 0, 0, True)
         self._com_cache: dict = {}  # centre-of-mass blocks solved before (com_path.py)
+        self._plan_resume: dict = {}  # the planner's states between supports (footsteps.py)
         lower = {self.rig.hips}
         for leg in self.rig.legs.values():
             lower |= {leg.root, leg.middle, leg.end} | ({leg.toe} if leg.toe is not None else set())
@@ -128,7 +146,7 @@ class LiveSession:
         score = self.score
         self._directions: dict[str, DirectionTrack] = {}
         self._twists: dict[str, TwistTrack] = {}
-        self._part_keys: dict[str, set[float]] = {}
+        self._part_keys: dict[str, np.ndarray] = {}
         for name in GESTURE_PARTS:
             self._rebuild_track(name)
         beats = self._key_beats()
@@ -138,10 +156,16 @@ class LiveSession:
             Keyframes(beats, rotations), self.rig, self._directions, self._twists
         )
         self._old_key_beats = self._keys.beats
-        self._plan = plan_footsteps(score, self.rig, self._com_cache)
+        self._plan = plan_footsteps(score, self.rig, self._com_cache, self._plan_resume)
         self._beats = frame_beats(score, self.fps)
-        local, root = pose_frames(score, self.rig, self._keys, self._plan, self._beats, self.smooth)
-        self._motion = Motion(self.rig.skeleton, local, root, self.fps)
+        # as pose_frames, keeping what the supporting legs are (LegPoses) for later edits
+        local = interpolate_keyframes(self._keys, self._beats, self.smooth)
+        self._fixed_legs = legs_follow_plan_alone(self.rig)
+        self._legs = support_legs(
+            score, self.rig, self._plan, self._beats, None if self._fixed_legs else local
+        )
+        finish_legs(self.rig, self._legs, local)
+        self._motion = Motion(self.rig.skeleton, local, self._legs.root.copy(), self.fps)
         self._length = score.length_beats
         self.last_report = UpdateReport(len(self._beats), len(beats), 0, True)
 
@@ -150,16 +174,15 @@ class LiveSession:
         direction, twist = build_track(self.score, name)
         self._directions[name] = direction
         self._twists[name] = twist
-        keys = set(direction.key_beats()) | set(arc_midpoints(direction)) | set(twist.key_beats())
-        self._part_keys[name] = keys
+        keys = direction.key_beats() + arc_midpoints(direction) + twist.key_beats()
+        self._part_keys[name] = np.array(keys, dtype=float)
         return old
 
     def _key_beats(self) -> np.ndarray:
-        """The keyframe beats the tracks ask for (before refinement)."""
-        beats = {0.0, self.score.length_beats + TAIL_BEATS}
-        for keys in self._part_keys.values():
-            beats |= keys
-        out = np.array(sorted(beats))
+        """The keyframe beats the tracks ask for (before refinement): the same as
+        solve.key_beats, from the parts' keys kept since their tracks were built."""
+        ends = np.array([0.0, self.score.length_beats + TAIL_BEATS])
+        out = np.unique(np.concatenate([ends, *self._part_keys.values()]))
         keep = np.concatenate([[True], np.diff(out) > 1e-9])
         return out[keep]
 
@@ -181,8 +204,16 @@ class LiveSession:
         groups = set().union(*(PART_GROUPS[name] for name in touched))
         for name in touched:
             old_dir, old_twist = self._rebuild_track(name)
-            a, b = _changed_window(old_dir.segments, self._directions[name].segments)
-            c, d = _changed_window(old_twist.segments, self._twists[name].segments)
+            new_dir, new_twist = self._directions[name], self._twists[name]
+            a, b = _changed_window_rows(
+                old_dir.segments, new_dir.segments, _track_rows(old_dir), _track_rows(new_dir)
+            )
+            c, d = _changed_window_rows(
+                old_twist.segments,
+                new_twist.segments,
+                _track_rows(old_twist),
+                _track_rows(new_twist),
+            )
             lo, hi = min(lo, a, c), max(hi, b, d)
         solved = self._update_keyframes(lo, hi, groups)
         frame_lo, frame_hi = self._frames_between_keys(lo, hi)
@@ -211,7 +242,7 @@ class LiveSession:
                 return self._motion
         if supports:
             old_plan = self._plan
-            self._plan = plan_footsteps(score, self.rig, self._com_cache)
+            self._plan = plan_footsteps(score, self.rig, self._com_cache, self._plan_resume)
             a, b, shift = _plan_difference(old_plan, self._plan)
             # a leg gesture's weight reaches to the next support of its leg
             a = min([a, *(_open_leg_gesture(score, c) for c in changes)])
@@ -221,61 +252,161 @@ class LiveSession:
             if shift is not None:
                 tail = np.arange(self._beats.size) > frame_hi
                 self._motion.root_positions[tail] += shift
+                self._legs.root[tail] += shift
                 translated = int(tail.sum())
             else:
                 frame_hi = self._beats.size - 1
         n = 0
         if frame_lo <= frame_hi:
             sel = slice(frame_lo, frame_hi + 1)
-            local, root = pose_frames(
-                score, self.rig, self._keys, self._plan, self._beats[sel], self.smooth
-            )
+            beats = self._beats[sel]
+            local = interpolate_keyframes(self._keys, beats, self.smooth)
+            legs = None
+            if not supports and self._fixed_legs:
+                # the plan is the same; so are the legs on the floor, unless a leg
+                # gesture's timing changed how much a leg follows its gesture
+                weights = {s: leg_gesture_weight(score, s, beats) for s in SIDES}
+                if all(np.array_equal(weights[s], self._legs.weights[s][sel]) for s in SIDES):
+                    legs = self._legs.rows(sel)
+            if legs is None:
+                legs = support_legs(
+                    score, self.rig, self._plan, beats, None if self._fixed_legs else local
+                )
+                self._legs.put(sel, legs)
+            finish_legs(self.rig, legs, local)
             self._motion.rotations[sel] = local
-            self._motion.root_positions[sel] = root
+            self._motion.root_positions[sel] = legs.root
             n = frame_hi - frame_lo + 1
         self.last_report = UpdateReport(n, solved, translated, False)
         return self._motion
 
     def _update_keyframes(self, lo: float, hi: float, groups: set[str]) -> int:
+        """Solve again the keyframes in [lo, hi] (the moved groups of the old ones,
+        every group of new ones) and refine between the keys around them; the
+        keyframes elsewhere stay as they are, and only the rows that change are
+        written (in place when their count stays the same)."""
         old = self._keys
+        m = old.beats.size
         base = self._key_beats()
         # keyframes refinement added outside the window stay, inside they are made again
         refined = np.setdiff1d(old.beats, self._base_beats)
         refined = refined[(refined < lo - 1e-9) | (refined > hi + 1e-9)]
         beats = np.union1d(base, refined)
-        rotations = np.empty((beats.size, *old.rotations.shape[1:]))
+        n = beats.size
         inside = (beats >= lo - 1e-9) & (beats <= hi + 1e-9)
         # keyframes outside the window are the old ones, found by their beat
         idx = np.searchsorted(old.beats, beats)
-        idx = np.clip(idx, 0, old.beats.size - 1)
+        idx = np.clip(idx, 0, m - 1)
         found = np.abs(old.beats[idx] - beats) < 1e-9
-        rotations[found] = old.rotations[idx[found]]
         # old keyframes inside the window: only the groups the edit moves change;
         # new keyframes: every group (one solve for both)
         partly = found & inside
         solve = ~found
         todo = partly | solve
-        if np.any(todo):
-            # only the moved groups when no keyframe is new (the common edit: a code)
-            need = None if np.any(solve) else groups
-            fresh = solve_gesture_poses(self.rig, self._directions, self._twists, beats[todo], need)
-            rows = np.flatnonzero(todo)
-            new_rows = solve[todo]
-            rotations[rows[new_rows]] = fresh[new_rows]
-            if np.any(~new_rows):
-                joints = sorted(j for g in groups for j in group_joints(self.rig, g))
-                rotations[np.ix_(rows[~new_rows], joints)] = fresh[~new_rows][:, joints]
+        # the new rows [r0, r1) replace the old rows [r0, m - (n - r1)): before
+        # them the rows are the old ones, after them the old ones shifted
+        rows = np.arange(n)
+        same_front = found & ~inside & (idx == rows)
+        same_back = found & ~inside & (idx == rows + (m - n))
+        r0 = int(np.argmin(same_front)) if not same_front.all() else n
+        r1 = n - int(np.argmin(same_back[::-1])) if not same_back.all() else 0
         # the window's refined keyframes: between the keys around it
         around_lo = beats[beats < lo - 1e-9]
         around_hi = beats[beats > hi + 1e-9]
         a = around_lo[-1] if around_lo.size else -math.inf
         b = around_hi[0] if around_hi.size else math.inf
-        self._keys = refine_keyframes(
-            Keyframes(beats, rotations), self.rig, self._directions, self._twists, a, b
+        if np.any(todo) or r0 < r1:
+            r0 = min(r0, around_lo.size - 1 if around_lo.size else 0)
+            r1 = max(r1, n - around_hi.size + 1 if around_hi.size else n)
+        if r0 >= r1:
+            self._base_beats = base
+            self._old_key_beats = old.beats
+            return 0
+        sub = slice(r0, r1)
+        rotations = old.rotations[idx[sub]]  # the found ones; the others are solved below
+        todo_sub = todo[sub]
+        # refinement will most likely split where it split before: the old keyframes
+        # inside (a, b) that are gone are solved in the same call, ready for it
+        gone = old.beats[(old.beats > a) & (old.beats < b)]
+        gone = gone[~np.isin(gone, beats)]
+        spare = np.zeros((0, *old.rotations.shape[1:]))
+        if np.any(todo_sub) or gone.size:
+            # only the moved groups when no keyframe is new (the common edit: a code)
+            need = None if np.any(solve[sub]) else groups
+            asked = np.concatenate([beats[sub][todo_sub], gone])
+            fresh = solve_gesture_poses(self.rig, self._directions, self._twists, asked, need)
+            at = np.flatnonzero(todo_sub)
+            # rows solved for every group are whole; the others keep their old
+            # rotations but for the moved groups' joints
+            whole = np.concatenate([solve[sub][todo_sub], np.zeros(gone.size, bool)])
+            if need is None:
+                whole[:] = True
+            rows = np.concatenate([rotations[at], old.rotations[np.searchsorted(old.beats, gone)]])
+            joints = sorted(j for g in groups for j in group_joints(self.rig, g))
+            rows[whole] = fresh[whole]
+            if np.any(~whole):
+                rows[np.ix_(np.flatnonzero(~whole), joints)] = fresh[~whole][:, joints]
+            rotations[at] = rows[: at.size]
+            spare = rows[at.size :]
+        window = refine_keyframes(
+            Keyframes(beats[sub], rotations),
+            self.rig,
+            self._directions,
+            self._twists,
+            a,
+            b,
+            solve=self._known_poses(old, groups, gone, spare),
         )
+        end = m - (n - r1)
+        new_beats = np.concatenate([old.beats[:r0], window.beats, old.beats[end:]])
+        if window.beats.size == end - r0:
+            old.rotations[r0:end] = window.rotations  # the same count: in place
+            new_rotations = old.rotations
+        else:
+            new_rotations = np.concatenate(
+                [old.rotations[:r0], window.rotations, old.rotations[end:]]
+            )
+        self._keys = Keyframes(new_beats, new_rotations)
         self._base_beats = base
         self._old_key_beats = old.beats
         return int(solve.sum() + partly.sum())
+
+    def _known_poses(
+        self, old: Keyframes, groups: set[str], ready: np.ndarray, ready_rows: np.ndarray
+    ):
+        """A solver of keyframes for refinement: at the beats `ready` `(r,)` (sorted)
+        the poses `ready_rows` are solved already; elsewhere it takes what the
+        edit did not move from the old keyframes at the same beats (a split made
+        again where it was before) and solves only the moved groups there; it
+        solves every group at beats it has never seen."""
+        rig, directions, twists = self.rig, self._directions, self._twists
+        joints = sorted(j for g in groups for j in group_joints(rig, g))
+
+        def lookup(table: np.ndarray, beats: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            if table.size == 0:
+                return np.zeros(beats.size, int), np.zeros(beats.size, bool)
+            idx = np.clip(np.searchsorted(table, beats), 0, table.size - 1)
+            return idx, table[idx] == beats
+
+        def solve(beats: np.ndarray) -> np.ndarray:
+            out = np.empty((beats.size, *old.rotations.shape[1:]))
+            at, done = lookup(ready, beats)
+            out[done] = ready_rows[at[done]]
+            idx, known = lookup(old.beats, beats)
+            known &= ~done
+            fresh = ~(done | known)
+            if np.any(fresh):
+                # some beats are new: one solve of every group for all that are not ready
+                rest = ~done
+                out[rest] = solve_gesture_poses(rig, directions, twists, beats[rest])
+            elif np.any(known):
+                out[known] = old.rotations[idx[known]]
+                if joints:
+                    moved = solve_gesture_poses(rig, directions, twists, beats[known], groups)
+                    out[np.ix_(np.flatnonzero(known), joints)] = moved[:, joints]
+            return out
+
+        return solve
 
     def _frames_between_keys(self, lo: float, hi: float) -> tuple[int, int]:
         """Frames whose slerp uses a keyframe inside [lo, hi] (old keys or new)."""
@@ -308,6 +439,43 @@ def _changed_window(old: list, new: list) -> tuple[float, float]:
     j = 0
     while j < n - i and _same_segment(old[-1 - j], new[-1 - j]):
         j += 1
+    changed_old, changed_new = old[i : len(old) - j], new[i : len(new) - j]
+    changed = changed_old + changed_new
+    hi = new[len(new) - j][0] if j > 0 else math.inf
+    if changed_old and changed_new and _same_end(changed_old[-1], changed_new[-1]):
+        # both end in the same state at the same beat: the hold after is unchanged
+        hi = changed_new[-1][1]
+    return min(s[0] for s in changed), hi
+
+
+def _track_rows(track: DirectionTrack | TwistTrack) -> np.ndarray:
+    """`_segment_rows` of a track, from the arrays it keeps for evaluation."""
+    if isinstance(track, TwistTrack):
+        return track.array()
+    t0, t1, va, vb = track.arrays()
+    return np.column_stack([t0, t1, va, vb])
+
+
+def _changed_window_rows(
+    old: list, new: list, old_rows: np.ndarray, new_rows: np.ndarray
+) -> tuple[float, float]:
+    """`_changed_window`, comparing the segments as rows (`_track_rows`) all at
+    once rather than one pair at a time."""
+    n = min(len(old), len(new))
+    if n:
+        x, y = old_rows[:n], new_rows[:n]
+        same = np.all((x == y) | (np.isnan(x) & np.isnan(y)), axis=1)
+        i = int(np.argmin(same)) if not same.all() else n
+    else:
+        i = 0
+    if i == len(old) == len(new):
+        return math.inf, -math.inf
+    if n - i > 0:
+        x, y = old_rows[len(old) - (n - i) :], new_rows[len(new) - (n - i) :]
+        same = np.all((x == y) | (np.isnan(x) & np.isnan(y)), axis=1)[::-1]
+        j = int(np.argmin(same)) if not same.all() else n - i
+    else:
+        j = 0
     changed_old, changed_new = old[i : len(old) - j], new[i : len(new) - j]
     changed = changed_old + changed_new
     hi = new[len(new) - j][0] if j > 0 else math.inf
@@ -373,8 +541,7 @@ def _plan_difference(
     translation of everything after b (None if what follows is not a pure
     translation: then it all must be posed again)."""
     # compare the pelvis keys from the front
-    ot, nt = np.array(old.pelvis_t), np.array(new.pelvis_t)
-    op, np_ = np.array(old.pelvis_p), np.array(new.pelvis_p)
+    (ot, op), (nt, np_) = pelvis_keys(old), pelvis_keys(new)
     n = min(ot.size, nt.size)
     same = (np.abs(ot[:n] - nt[:n]) < _SAME) & np.all(np.abs(op[:n] - np_[:n]) < _SAME, axis=1)
     first = int(np.argmin(same)) if not same.all() else n
@@ -388,19 +555,17 @@ def _plan_difference(
     changed_flights = _flight_changes(old.flights, new.flights)
     if changed_flights:
         a = min([a, *(f[0] for f in changed_flights)])
-    # from the back: the longest tail that is the old one translated
-    k = 0
-    shift = None
-    while k < min(ot.size, nt.size):
-        i, j = ot.size - 1 - k, nt.size - 1 - k
-        if abs(ot[i] - nt[j]) > _SAME:
-            break
-        d = np_[j] - op[i]
-        if shift is None:
-            shift = d
-        elif np.any(np.abs(d - shift) > 1e-9):
-            break
-        k += 1
+    # from the back: the longest tail that is the old one translated (all keys
+    # compared at once: the same as walking back key by key until one is not)
+    m = min(ot.size, nt.size)
+    late = np.abs(ot[ot.size - m :] - nt[nt.size - m :])[::-1] > _SAME
+    moved = (np_[nt.size - m :] - op[ot.size - m :])[::-1]
+    shift = None if m == 0 or late[0] else moved[0].copy()
+    if shift is None:
+        k = 0
+    else:
+        off = late | np.any(np.abs(moved - shift) > 1e-9, axis=1)
+        k = int(np.argmax(off)) if off.any() else m
     if shift is None or k < 3:
         return a, math.inf, None
     # PCHIP slopes reach two keys: pose again up to two keys into the tail
@@ -429,7 +594,7 @@ def _flight_changes(old: list, new: list) -> list:
 
 def _foot_rows(plan: FootstepPlan, side: str) -> tuple[np.ndarray, np.ndarray]:
     """A foot's segments as rows: what must match exactly, and where they are."""
-    seg = _segment_arrays(plan.feet[side])
+    seg = foot_arrays(plan, side)
     exact = np.column_stack(
         [seg["kind"], seg["t0"], seg["t1"], seg["yaw0"], seg["yaw1"]]
         + [seg["releve0"], seg["releve1"], seg["lift"], seg["bow"]]

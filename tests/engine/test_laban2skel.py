@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from daskel_app.engine.laban2skel.footsteps import STEP_FORWARD, STEP_SIDE
 from daskel_app.engine.laban2skel.gestures import MAX_BEND
-from daskel_app.engine.laban2skel.rig import Rig
+from daskel_app.engine.laban2skel.rig import SIDES, Rig
 from daskel_app.engine.laban2skel.solve import score_to_motion
 from daskel_app.notation.formats import load_score
 from daskel_app.notation.parts import PART_NAMES, part
@@ -302,3 +302,162 @@ def test_in_the_air_neither_foot_touches_the_floor():
     mid = frame_at(score, motion, 1.0)  # halfway through the second's gap
     for name in ("LeftToeBase", "RightToeBase"):
         assert p[mid, motion.joint_names.index(name), 1] > 0.05
+
+
+# --- the batched helpers give what one call at a time (or scipy/numpy) gives ---------
+
+
+def test_cross_and_normalize_give_what_numpy_gives():
+    from daskel_app.engine.laban2skel.geometry import cross, normalize
+
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
+    np.testing.assert_array_equal(cross(a, b), np.cross(a, b))
+    n = np.linalg.norm(a, axis=-1, keepdims=True)
+    np.testing.assert_array_equal(normalize(a), a / n)
+    assert np.all(normalize(np.zeros((2, 3))) == 0.0)  # zero vectors stay zero
+
+
+def test_slerp_of_all_joints_at_once_is_scipys_slerp_of_each():
+    from scipy.spatial.transform import Slerp
+
+    from daskel_app.engine.laban2skel.solve import slerp_joints
+
+    keys = np.array([0.0, 0.5, 1.5, 2.0])
+    quats = Rotation.random(4 * 5, random_state=3).as_quat().reshape(4, 5, 4)
+    beats = np.array([0.0, 0.2, 0.5, 0.9, 1.5, 1.99, 2.0])
+    got = slerp_joints(keys, quats, beats)
+    for j in range(5):
+        want = Slerp(keys, Rotation.from_quat(quats[:, j]))(beats).as_quat()
+        np.testing.assert_allclose(got[:, j], want, atol=1e-15)
+
+
+def test_directions_of_several_parts_at_once_are_those_of_each():
+    from daskel_app.engine.laban2skel.tracks import (
+        build_tracks,
+        evaluate_direction,
+        evaluate_directions,
+    )
+
+    score, _ = bundled("port-de-bras")
+    directions, _ = build_tracks(score)
+    beats = np.linspace(0.0, score.length_beats, 97)
+    upper, _ = evaluate_direction(directions["upper_arm_left"], beats)
+    names = ["body", "head", "upper_arm_left", "upper_arm_right", "lower_arm_left"]
+    follows = [None, None, None, None, upper]
+    requests = [(directions[n], f) for n, f in zip(names, follows, strict=True)]
+    together = evaluate_directions(requests, beats)
+    for name, follow, (d, w) in zip(names, follows, together, strict=True):
+        alone_d, alone_w = evaluate_direction(directions[name], beats, follow)
+        np.testing.assert_array_equal(d, alone_d)
+        np.testing.assert_array_equal(w, alone_w)
+
+
+def test_an_arm_swinging_from_forward_to_back_passes_its_side():
+    from daskel_app.engine.laban2skel.tracks import arc
+
+    forward, back = np.array([[0.0, 0.0, 1.0]]), np.array([[0.0, 0.0, -1.0]])
+    # opposite directions: the left arm's path goes through its side, +x
+    np.testing.assert_allclose(arc("upper_arm_left", forward, back, np.array([0.5])), [[1, 0, 0]])
+    np.testing.assert_allclose(arc("upper_arm_right", forward, back, np.array([0.5])), [[-1, 0, 0]])
+    quarter = arc("upper_arm_left", forward, back, np.array([0.25]))
+    np.testing.assert_allclose(quarter, [[math.sqrt(0.5), 0.0, math.sqrt(0.5)]], atol=1e-15)
+
+
+def test_two_limbs_solved_in_one_batch_are_those_solved_apart():
+    from daskel_app.engine.laban2skel.gestures import solve_limb, stack_limbs
+
+    rig = Rig(default_skeleton())
+    rng = np.random.default_rng(5)
+    n = 7
+    parent = Rotation.random(n, random_state=6).as_matrix()
+    upper, lower, hand = (rng.normal(size=(n, 3)) for _ in range(3))
+    lower[2] = np.nan  # a forearm following its upper arm
+    twist = rng.normal(size=n)
+    apart = [solve_limb(rig.arms[s], parent, upper, lower, hand, upper_twist=twist) for s in SIDES]
+    both = solve_limb(
+        stack_limbs([rig.arms[s] for s in SIDES], [n, n]),
+        np.concatenate([parent, parent]),
+        np.concatenate([upper, upper]),
+        np.concatenate([lower, lower]),
+        np.concatenate([hand, hand]),
+        upper_twist=np.concatenate([twist, twist]),
+    )
+    for i, pose in enumerate(apart):
+        rows = slice(i * n, (i + 1) * n)
+        for name in ("root", "middle", "end", "end_world"):
+            np.testing.assert_allclose(getattr(both, name)[rows], getattr(pose, name), atol=1e-14)
+
+
+def test_leg_chains_of_different_lengths_solved_together_are_those_solved_apart():
+    from daskel_app.engine.laban2skel.ik import solve_two_bone
+
+    rng = np.random.default_rng(8)
+    n = 12
+    root = rng.normal(size=(n, 3)) * 0.1
+    target = root + rng.normal(size=(n, 3)) * 0.5  # some out of reach
+    pole = rng.normal(size=(n, 3))
+    short, long = np.array([0.3, 0.35]), np.array([0.42, 0.4])
+    together, ok = solve_two_bone(
+        np.concatenate([root, root]),
+        np.concatenate([target, target]),
+        np.concatenate([np.tile(short, (n, 1)), np.tile(long, (n, 1))]),
+        np.concatenate([pole, pole]),
+        MAX_BEND,
+    )
+    for i, lengths in enumerate((short, long)):
+        chain, reached = solve_two_bone(root, target, lengths, pole, MAX_BEND)
+        np.testing.assert_allclose(together[i * n : (i + 1) * n], chain, atol=1e-15)
+        np.testing.assert_array_equal(ok[i * n : (i + 1) * n], reached)
+        bones = np.linalg.norm(np.diff(chain, axis=1), axis=-1)
+        np.testing.assert_allclose(bones, np.tile(lengths, (n, 1)), atol=1e-12)
+
+
+def test_a_leg_gestures_weight_does_not_depend_on_the_frames_asked_with_it():
+    from daskel_app.engine.laban2skel.solve import frame_beats, leg_gesture_weight
+
+    score, _ = bundled("unit-leg_left")
+    beats = frame_beats(score, 30.0)
+    whole = leg_gesture_weight(score, "left", beats)
+    assert whole.max() > 0.9  # the leg does gesture
+    for lo in range(0, beats.size - 10, 37):
+        np.testing.assert_array_equal(
+            leg_gesture_weight(score, "left", beats[lo : lo + 10]), whole[lo : lo + 10]
+        )
+
+
+def test_a_plan_resumed_after_an_edit_is_the_plan_made_afresh():
+    from daskel_app.engine.laban2skel.footsteps import plan_footsteps
+
+    rig = Rig(default_skeleton())
+    score = Score(tempo_bpm=120)
+    codes = [11, 11, 12, 18, 13, 17, 32, 11, 10, 20, 11, 2, 11, 11, 15, 11, 11, 41]
+    for i, code in enumerate(codes * 2):
+        score.add(Movement(("support_left", "support_right")[i % 2], code, i * 1.0, 1.0))
+    resume, cache = {}, {}
+    plan_footsteps(score, rig, cache, resume)
+    column = score.for_part("support_left")
+    edits = [
+        lambda: score.change_code(column[2], 18),  # a step that moves every later one
+        lambda: score.change_code(column[9], 31),  # a turn: everything after turns
+        lambda: score.remove(column[14]),  # a gap: a flight
+        lambda: score.change_duration(column[4], 0.5),
+    ]
+    for edit in edits:
+        edit()
+        resumed = plan_footsteps(score, rig, cache, resume)
+        assert len(resume["states"]) == len(resume["keys"]) + 1  # kept for the next edit
+        fresh = plan_footsteps(score, rig, {})
+        assert resumed.pelvis_t == fresh.pelvis_t
+        np.testing.assert_allclose(resumed.pelvis_p, fresh.pelvis_p, atol=1e-6)
+        assert resumed.facing_t == fresh.facing_t
+        np.testing.assert_allclose(resumed.facing_v, fresh.facing_v, atol=1e-12)
+        assert resumed.flights == fresh.flights and resumed.weight == fresh.weight
+        for s in SIDES:
+            a, b = resumed.feet[s], fresh.feet[s]
+            assert [(g.kind, g.t0, g.t1) for g in a] == [(g.kind, g.t0, g.t1) for g in b]
+            np.testing.assert_allclose([g.p0 for g in a], [g.p0 for g in b], atol=1e-9)
+            np.testing.assert_allclose([g.p1 for g in a], [g.p1 for g in b], atol=1e-9)
+        np.testing.assert_allclose(
+            [st.position for st in resumed.steps], [st.position for st in fresh.steps], atol=1e-9
+        )

@@ -12,7 +12,7 @@ from daskel_app.engine.session import LiveSession
 from daskel_app.errors import ScoreError
 from daskel_app.notation.formats import load_score
 from daskel_app.notation.parts import PART_NAMES
-from daskel_app.notation.score import Movement
+from daskel_app.notation.score import Movement, Score
 from daskel_app.notation.symbols import ALL_CODES
 
 SCORES = Path(__file__).parents[2] / "scores"
@@ -145,3 +145,55 @@ def test_a_session_refuses_to_follow_a_different_score():
     session = LiveSession(load_score(SCORES / "cha-cha.daskel.json"))
     with pytest.raises(ValueError):
         session.rebind(load_score(SCORES / "two-step-walk.daskel.json"))
+
+
+def test_support_and_gesture_edits_on_a_long_walk_equal_a_full_solve():
+    # a walk long enough that an edited step leaves many steps after it, which
+    # the planner takes over from the last plan, moved along the floor
+    score = Score(tempo_bpm=120)
+    codes = [11, 12, 11, 18, 11, 32, 11, 13, 11, 20, 11, 11, 17, 11, 2, 11]
+    for i, code in enumerate(codes * 2):
+        score.add(Movement(("support_left", "support_right")[i % 2], code, i * 1.0, 1.0))
+        score.add(Movement("upper_arm_left", (2, 6, 4, 26)[i % 4], i * 1.0, 1.0))
+        score.add(Movement("leg_right", (11, 2, 20)[i % 3], i * 1.0 + 0.5, 0.5))
+    session = LiveSession(score)
+    left, arm = score.for_part("support_left"), score.for_part("upper_arm_left")
+    edits = [
+        lambda: score.change_code(left[1], 18),
+        lambda: score.change_code(arm[7], 20),
+        lambda: score.change_code(left[10], 41),
+        lambda: score.change_code(score.for_part("leg_right")[5], 6),
+        lambda: score.remove(left[12]),
+    ]
+    translated = 0
+    for edit in edits:
+        edit()
+        session.update()
+        translated += session.last_report.translated_frames
+        assert_same_motion(session.motion, score_to_motion(score))
+    assert translated > 0  # some steps were moved, not solved again
+
+
+def test_changed_windows_compared_as_rows_are_those_compared_segment_by_segment():
+    import random
+
+    from daskel_app.engine.laban2skel.tracks import GESTURE_PARTS, build_track
+    from daskel_app.engine.session import _changed_window, _changed_window_rows, _track_rows
+
+    score = load_score(SCORES / "port-de-bras.daskel.json")
+    rng = random.Random(2)
+    checked = 0
+    for _ in range(30):
+        before = {p: build_track(score, p) for p in GESTURE_PARTS}
+        name = rng.choice(GESTURE_PARTS)
+        edit = (rng.choice(["add", "remove", "code", "duration"]), name, rng.choice(ALL_CODES))
+        apply(score, (*edit, rng.randrange(16), rng.choice([0.5, 1.0]), rng.randrange(100)))
+        for p in GESTURE_PARTS:
+            for old, new in zip(before[p], build_track(score, p), strict=True):
+                want = _changed_window(old.segments, new.segments)
+                got = _changed_window_rows(
+                    old.segments, new.segments, _track_rows(old), _track_rows(new)
+                )
+                assert got == want
+                checked += want[0] <= want[1]
+    assert checked > 10  # edits did change windows

@@ -219,12 +219,12 @@ class _Planner:
 
     # --- the score ----------------------------------------------------------------------
 
-    def run(self) -> FootstepPlan:
+    def _groups(self) -> list[list[Movement]]:
         moves = sorted(
             self.score.for_part("support_left") + self.score.for_part("support_right"),
             key=lambda m: (m.start, m.part),
         )
-        last_end = None
+        groups = []
         i = 0
         while i < len(moves):
             m = moves[i]
@@ -236,15 +236,36 @@ class _Planner:
                 and abs(moves[i + 1].start - m.start) < 1e-9
             ):
                 group.append(moves[i + 1])
-            if last_end is not None and m.start > last_end + 1e-9:
-                self._flight(last_end, m.start)
-            self._support(group)
-            last_end = (
-                max(mv.end for mv in group)
-                if last_end is None
-                else max(last_end, *(mv.end for mv in group))
-            )
+            groups.append(group)
             i += len(group)
+        return groups
+
+    def run(self, resume: dict | None = None) -> FootstepPlan:
+        """The plan. resume: what the last run with this dict left in it (the
+        planner's state before each support); this run starts from the first
+        support that changed, stops where its state is the last run's moved along
+        the floor (the rest is that run's plan, moved), and leaves its own in it."""
+        groups = self._groups()
+        self.last_end: float | None = None
+        replay = _Replay(self, groups, resume) if resume is not None else None
+        j = replay.start if replay is not None else 0
+        while j < len(groups):
+            if replay is not None and replay.joins(j):
+                break
+            group = groups[j]
+            m = group[0]
+            if self.last_end is not None and m.start > self.last_end + 1e-9:
+                self._flight(self.last_end, m.start)
+            self._support(group)
+            self.last_end = (
+                max(mv.end for mv in group)
+                if self.last_end is None
+                else max(self.last_end, *(mv.end for mv in group))
+            )
+            j += 1
+        if replay is not None:
+            replay.finish(j)
+        last_end = self.last_end
         end = max(self.score.length_beats, last_end or 0.0) + 1.0
         for s in SIDES:
             p = self.feet[s]
@@ -637,14 +658,214 @@ class _Planner:
         self._facing_key(b)
 
 
-def plan_footsteps(score: Score, rig: Rig, cache: dict | None = None) -> FootstepPlan:
+def plan_footsteps(
+    score: Score, rig: Rig, cache: dict | None = None, resume: dict | None = None
+) -> FootstepPlan:
     """Footsteps, weight, facing and the pelvis' key positions for a score's supports.
 
-    cache: the centre-of-mass blocks solved before (com_path.py), for a caller
-    that plans again and again (the live session)."""
+    cache: the centre-of-mass blocks solved before (com_path.py), and resume: the
+    planner's states of the last plan made with it, for a caller that plans again
+    and again (the live session): an edit then plans only the supports from the
+    changed one until the plan is the old one moved along the floor."""
     planner = _Planner(score, rig)
     planner.cache = cache
-    return planner.run()
+    return planner.run(resume)
+
+
+# The planner's state between two supports: what `_Replay` saves and restores.
+_STATE = ("centre", "feet", "foot_yaw", "releve", "facing", "weight", "busy")
+_STATE += ("flight_from", "flight_seconds", "took_off_from", "pelvis", "last_end")
+_POSITIONS = ("centre", "pelvis")  # arrays moved by a translation (and the feet)
+# the plan's lists, each only ever appended to (the last pelvis and facing keys
+# may be overwritten: saved apart)
+_LISTS = ("pelvis_t", "pelvis_p", "facing_t", "facing_v", "flights", "steps", "weight", "free")
+
+
+def _moved_segments(segments: list[FootSegment], d: np.ndarray) -> list[FootSegment]:
+    """Copies of foot segments moved by `d` `(3,)` metres along the floor."""
+    if not segments:
+        return []
+    p0 = np.array([g.p0 for g in segments]) + d
+    p1 = np.array([g.p1 for g in segments]) + d
+    out = []
+    for g, a, b in zip(segments, p0, p1, strict=True):
+        moved = FootSegment.__new__(FootSegment)  # a copy, without copy.copy's overhead
+        moved.__dict__.update(g.__dict__)
+        moved.p0, moved.p1 = a, b
+        out.append(moved)
+    return out
+
+
+def _sizes(plan: FootstepPlan) -> list[int]:
+    return [len(getattr(plan, n)) for n in _LISTS] + [len(plan.feet[s]) for s in SIDES]
+
+
+class _Replay:
+    """Resuming a plan from the last one's saved states (see `_Planner.run`).
+
+    resume holds: `keys` (each support group as numbers), `states` (the state
+    before each group and after the last, each with the translation to add to
+    its positions and the offsets to add to its list lengths), `lists` (the
+    plan's lists before the centre-of-mass path replaced the pelvis keys) and
+    `context` (what else the plan depends on)."""
+
+    def __init__(self, planner: _Planner, groups: list[list[Movement]], resume: dict):
+        self.planner = planner
+        self.resume = resume
+        score = planner.score
+        self.keys = [tuple((m.part, m.code, m.start, m.duration) for m in g) for g in groups]
+        supports = tuple(score.starting_position.get(f"support_{s}") for s in SIDES)
+        self.context = (supports, score.seconds_per_beat, id(planner.rig))
+        self.states: list = []
+        self.done = False
+        self.old = resume if resume.get("context") == self.context else None
+        self.start = 0
+        self.suffix = 0
+        if self.old is not None:
+            old_keys = self.old["keys"]
+            n = min(len(old_keys), len(self.keys))
+            i = 0
+            while i < n and old_keys[i] == self.keys[i]:
+                i += 1
+            k = 0
+            while k < n - i and old_keys[-1 - k] == self.keys[-1 - k]:
+                k += 1
+            self.start, self.suffix = i, k
+            self._restore(self.old["states"][i], self.old["lists"])
+            self.states = list(self.old["states"][:i])
+
+    # --- saving and restoring -----------------------------------------------------------
+
+    def _save(self) -> None:
+        pl = self.planner
+        state = tuple(
+            dict(v) if isinstance(v, dict) else v for v in (getattr(pl, a) for a in _STATE)
+        )
+        sizes = _sizes(pl.plan)
+        plan = pl.plan
+        last = (plan.pelvis_p[-1], plan.facing_v[-1])
+        self.states.append((state, sizes, last, np.zeros(3), np.zeros(len(sizes), int)))
+
+    def _restore(self, saved, lists: dict) -> None:
+        """Set the planner to a saved state, on the saved plan's lists up to then."""
+        state, sizes, last, shift, grow = saved
+        pl = self.planner
+        for name, value in zip(_STATE, state, strict=True):
+            if isinstance(value, dict):
+                value = dict(value)
+            setattr(pl, name, value)
+        pl.centre = pl.centre + shift
+        pl.pelvis = pl.pelvis + shift
+        pl.feet = {s: p + shift for s, p in pl.feet.items()}
+        plan = pl.plan
+        n = [a + b for a, b in zip(sizes, grow, strict=True)]
+        for name, size in zip(_LISTS, n, strict=False):
+            setattr(plan, name, list(lists[name][:size]))
+        for s, size in zip(SIDES, n[len(_LISTS) :], strict=True):
+            plan.feet[s] = list(lists[f"feet_{s}"][:size])
+        plan.pelvis_p[-1] = last[0] + shift
+        plan.facing_v[-1] = last[1]
+
+    def _moved(self, saved) -> np.ndarray | None:
+        """The translation taking the saved state to the planner's, if that is
+        all that differs (else None)."""
+        state, sizes, last, shift, grow = saved
+        pl = self.planner
+        d = pl.centre - (state[0] + shift)
+        if abs(d[1]) > 1e-12:
+            return None
+        for name, value in zip(_STATE, state, strict=True):
+            now = getattr(pl, name)
+            if name in _POSITIONS:
+                if np.any(np.abs(now - (value + shift) - d) > 1e-9):
+                    return None
+            elif name == "feet":
+                for s in SIDES:
+                    if np.any(np.abs(now[s] - (value[s] + shift) - d) > 1e-9):
+                        return None
+            elif now != value:
+                return None
+        plan = pl.plan
+        if np.any(np.abs(plan.pelvis_p[-1] - (last[0] + shift) - d) > 1e-9):
+            return None
+        if (
+            plan.facing_v[-1] != last[1]
+            or plan.pelvis_t[-1] != self.old["lists"]["pelvis_t"][sizes[0] + grow[0] - 1]
+            or plan.facing_t[-1] != self.old["lists"]["facing_t"][sizes[2] + grow[2] - 1]
+        ):
+            return None
+        return d
+
+    # --- the run ------------------------------------------------------------------------
+
+    def joins(self, j: int) -> bool:
+        """Before group j: save the state; True if from here on the plan is the
+        old one moved (then the planner holds the old final state, moved, and the
+        plan's lists the old ones' rest)."""
+        old = self.old
+        if old is not None and j > self.start and j >= len(self.keys) - self.suffix:
+            k = j + len(old["keys"]) - len(self.keys)
+            d = self._moved(old["states"][k])
+            if d is not None:
+                self._join(k, d)
+                return True
+        self._save()
+        return False
+
+    def _join(self, k: int, d: np.ndarray) -> None:
+        old = self.old
+        lists = old["lists"]
+        saved = old["states"][k]
+        _, sizes, _, _, grow = saved
+        at = [a + b for a, b in zip(sizes, grow, strict=True)]
+        plan = self.planner.plan
+        now = _sizes(plan)
+        ends = old["ends"]
+        # the last pelvis and facing keys may be overwritten by what follows: take them too
+        for i, name in enumerate(_LISTS):
+            back = 1 if name in ("pelvis_t", "pelvis_p", "facing_t", "facing_v") else 0
+            rest = lists[name][at[i] - back : ends[i]]
+            if name == "pelvis_p":
+                rest = [p + d for p in rest]
+            elif name == "steps":
+                rest = [Step(st.side, st.movement, st.position + d, st.facing) for st in rest]
+            setattr(plan, name, getattr(plan, name)[: now[i] - back] + list(rest))
+        for i, side in enumerate(SIDES):
+            rest = lists[f"feet_{side}"][at[len(_LISTS) + i] : ends[len(_LISTS) + i]]
+            plan.feet[side] = plan.feet[side] + _moved_segments(rest, d)
+        grow_by = np.array(now) - np.array(at)
+        for state, sz, last, shift, gr in old["states"][k:]:
+            self.states.append((state, sz, last, shift + d, gr + grow_by))
+        # the state after the last support: the old one, moved
+        self._restore_state_only(self.states[-1])
+        self.done = True
+
+    def _restore_state_only(self, saved) -> None:
+        state, _, _, shift, _ = saved
+        pl = self.planner
+        for name, value in zip(_STATE, state, strict=True):
+            setattr(pl, name, dict(value) if isinstance(value, dict) else value)
+        pl.centre = pl.centre + shift
+        pl.pelvis = pl.pelvis + shift
+        pl.feet = {s: p + shift for s, p in pl.feet.items()}
+
+    def finish(self, j: int) -> None:
+        """After the supports: save the final state (unless joined) and the plan's
+        lists for the next run."""
+        if not self.done:
+            self._save()
+        plan = self.planner.plan
+        # the lists go on growing (the last keys, the path): `ends` is where they stop
+        lists = {name: getattr(plan, name) for name in _LISTS}
+        lists |= {f"feet_{s}": plan.feet[s] for s in SIDES}
+        self.resume.clear()
+        self.resume.update(
+            keys=self.keys,
+            states=self.states,
+            lists=lists,
+            ends=_sizes(plan),
+            context=self.context,
+        )
 
 
 @dataclass
@@ -684,13 +905,50 @@ def _segment_arrays(segments: list[FootSegment]) -> dict[str, np.ndarray]:
     }
 
 
+def _cached(plan: FootstepPlan, name: str, sources: tuple[list, ...], make):
+    """`make()`, kept on the plan while its lists `sources` are the same lists of
+    the same lengths (a plan is not changed once planned; the live session
+    samples one plan many times)."""
+    cache = plan.__dict__.setdefault("_cache", {})
+    key = tuple((id(x), len(x)) for x in sources)
+    hit = cache.get(name)
+    if hit is not None and hit[1] == key:
+        return hit[2]
+    value = make()
+    cache[name] = (sources, key, value)  # holding the lists keeps their ids unique
+    return value
+
+
+def foot_arrays(plan: FootstepPlan, side: str) -> dict[str, np.ndarray]:
+    """`_segment_arrays` of one foot of the plan (made once per plan)."""
+    segments = plan.feet[side]
+    return _cached(plan, f"feet_{side}", (segments,), lambda: _segment_arrays(segments))
+
+
+def pelvis_keys(plan: FootstepPlan) -> tuple[np.ndarray, np.ndarray]:
+    """The pelvis keys: beats `(K,)` and positions `(K, 3)` (made once per plan)."""
+    pt, pp, _ = _pelvis_path(plan)
+    return pt, pp
+
+
+def _pelvis_path(plan: FootstepPlan):
+    """The pelvis keys `(K,)`, `(K, 3)` and their PCHIP (None under two keys)."""
+
+    def make():
+        pt = np.array(plan.pelvis_t)
+        pp = np.array(plan.pelvis_p)
+        spline = PchipInterpolator(pt, pp, axis=0, extrapolate=True) if len(pt) >= 2 else None
+        return pt, pp, spline
+
+    return _cached(plan, "pelvis", (plan.pelvis_t, plan.pelvis_p), make)
+
+
 def sample_plan(plan: FootstepPlan, beats: np.ndarray) -> SupportSamples:
     """The plan at the given beats (any subset of frames)."""
     beats = np.asarray(beats, dtype=float)
-    pt = np.array(plan.pelvis_t)
-    pp = np.array(plan.pelvis_p)
-    if len(pt) >= 2:
-        pelvis = PchipInterpolator(pt, pp, axis=0, extrapolate=True)(np.clip(beats, pt[0], pt[-1]))
+    pt, pp, spline = _pelvis_path(plan)
+    if spline is not None:
+        pelvis = spline(np.clip(beats, pt[0], pt[-1]))
     else:
         pelvis = np.tile(pp[0], (beats.size, 1))
     ft = np.array(plan.facing_t)
@@ -704,7 +962,7 @@ def sample_plan(plan: FootstepPlan, beats: np.ndarray) -> SupportSamples:
     pelvis[:, 1] += rise
     ground, yaw, releve, lift, planted, toe_up = {}, {}, {}, {}, {}, {}
     for s, segments in plan.feet.items():
-        seg = _segment_arrays(segments)
+        seg = foot_arrays(plan, s)
         idx = np.clip(np.searchsorted(seg["t0"], beats, side="right") - 1, 0, len(segments) - 1)
         t0, t1, kind = seg["t0"][idx], seg["t1"][idx], seg["kind"][idx]
         span = t1 - t0

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from daskel_app.engine.laban2skel.geometry import angle_between, normalize
+from daskel_app.engine.laban2skel.geometry import angle_between, norm, normalize
 
 FABRIK_ITERATIONS = 12
 FABRIK_TOLERANCE = 1e-6
@@ -38,58 +38,64 @@ def fabrik(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Solve `chain` `(n, k, 3)` so its end reaches `target` `(n, 3)`.
 
-    lengths: `(k − 1,)` bone lengths. pole: `(n, 3)` direction toward which the
-    middle joints bend. Returns the solved chain and a `(n,)` bool: reached
-    within `tolerance` metres.
+    lengths: `(k − 1,)` bone lengths, or `(n, k − 1)` (one chain a row). pole:
+    `(n, 3)` direction toward which the middle joints bend. Returns the solved
+    chain and a `(n,)` bool: reached within `tolerance` metres. Each row is
+    solved on its own (a two-bone chain with a pole ends on the exact answer,
+    however many passes the batch took).
     """
     x = np.array(chain, dtype=float)
     n, k, _ = x.shape
+    lengths = np.broadcast_to(np.asarray(lengths, dtype=float), (n, k - 1))
     root = x[:, 0].copy()
-    total = lengths.sum()
+    total = lengths.sum(axis=-1)
     if pole is not None:
         # start from a bend toward the pole, so the passes settle on that side
-        x[:, 1:-1] += 0.05 * total * normalize(pole)[:, None, :]
-    reach = np.linalg.norm(target - root, axis=-1)
+        x[:, 1:-1] += (0.05 * total)[:, None, None] * normalize(pole)[:, None, :]
+    reach = norm(target - root)
     far = reach >= total
     # out of reach: straighten toward the target
     if np.any(far):
         d = normalize(target[far] - root[far])
-        cum = np.concatenate([[0.0], np.cumsum(lengths)])
-        x[far] = root[far][:, None, :] + d[:, None, :] * cum[None, :, None]
+        cum = np.concatenate([np.zeros((n, 1)), np.cumsum(lengths, axis=-1)], axis=-1)[far]
+        x[far] = root[far][:, None, :] + d[:, None, :] * cum[:, :, None]
     near = ~far
     if np.any(near):
         y = x[near]
         t = target[near]
         r = root[near]
+        bones = lengths[near]
         for _ in range(iterations):
             y[:, -1] = t
             for i in range(k - 2, -1, -1):
-                y[:, i] = y[:, i + 1] + normalize(y[:, i] - y[:, i + 1]) * lengths[i]
+                y[:, i] = y[:, i + 1] + normalize(y[:, i] - y[:, i + 1]) * bones[:, i, None]
             y[:, 0] = r
             for i in range(1, k):
-                y[:, i] = y[:, i - 1] + normalize(y[:, i] - y[:, i - 1]) * lengths[i - 1]
+                y[:, i] = y[:, i - 1] + normalize(y[:, i] - y[:, i - 1]) * bones[:, i - 1, None]
             if pole is not None and k == 3:
-                y = _into_pole_plane(y, pole[near], lengths)
-            if np.all(np.linalg.norm(y[:, -1] - t, axis=-1) < tolerance):
+                y = _into_pole_plane(y, pole[near], bones)
+            if np.all(norm(y[:, -1] - t) < tolerance):
                 break
         if pole is not None and k == 3:
             # the last pass leaves the end within tolerance; put it on the target
             # and the knee where both bone lengths hold exactly
             y[:, -1] = t
-            y = _into_pole_plane(y, pole[near], lengths)
+            y = _into_pole_plane(y, pole[near], bones)
         x[near] = y
-    reached = np.linalg.norm(x[:, -1] - target, axis=-1) < max(tolerance, 1e-5)
+    reached = norm(x[:, -1] - target) < max(tolerance, 1e-5)
     return x, reached
 
 
 def _into_pole_plane(y: np.ndarray, pole: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     """Put a two-bone chain's middle joint on the pole's side of the root–end line,
-    at the bone lengths (the exact two-bone answer once the end is at reach)."""
+    at the bone lengths (the exact two-bone answer once the end is at reach).
+    lengths: `(2,)` or `(n, 2)`."""
     a, c = y[:, 0], y[:, 2]
     axis = c - a
-    dist = np.linalg.norm(axis, axis=-1)
+    dist = norm(axis)
     u = normalize(axis)
-    l1, l2 = lengths
+    lengths = np.broadcast_to(lengths, (y.shape[0], 2))
+    l1, l2 = lengths[:, 0], lengths[:, 1]
     d = np.clip(dist, 1e-9, l1 + l2)
     along = (l1 * l1 - l2 * l2 + d * d) / (2 * d)
     height = np.sqrt(np.clip(l1 * l1 - along * along, 0.0, None))
@@ -124,14 +130,17 @@ def pbd_correct(
 
     Minimises E_d (bone lengths) + E_b (a hinge bent backward or past
     `max_bend`) + a soft pull of the end toward `target`, over the middle and
-    end joints, by Gauss–Newton steps. The root stays fixed.
+    end joints, by Gauss–Newton steps. The root stays fixed. lengths: `(2,)` or
+    `(n, 2)`.
     """
     x = np.array(chain, dtype=float)
+    lengths = np.broadcast_to(np.asarray(lengths, dtype=float), (x.shape[0], 2))
+    bones = [lengths[:, i, None] for i in range(2)]
     for _ in range(iterations):
         # distance constraints: project each bone to its length (Newton step of E_d)
-        for i, length in enumerate(lengths):
+        for i, length in enumerate(bones):
             d = x[:, i + 1] - x[:, i]
-            dist = np.linalg.norm(d, axis=-1, keepdims=True)
+            dist = norm(d, keepdims=True)
             corr = K_DISTANCE * (dist - length) * normalize(d)
             if i == 0:
                 x[:, 1] -= corr
@@ -142,11 +151,11 @@ def pbd_correct(
         theta = hinge_angle(x, pole)
         bad = (theta < 0) | (theta > max_bend)
         if np.any(bad):
-            fixed = _into_pole_plane(x[bad], pole[bad], lengths)
+            fixed = _into_pole_plane(x[bad], pole[bad], lengths[bad])
             x[bad, 1] += K_BENDING * (fixed[:, 1] - x[bad, 1])
         x[:, 2] += K_TARGET * (target - x[:, 2])
     # finish on exact bone lengths, root outwards
-    for i, length in enumerate(lengths):
+    for i, length in enumerate(bones):
         x[:, i + 1] = x[:, i] + normalize(x[:, i + 1] - x[:, i]) * length
     return x
 
@@ -161,17 +170,19 @@ def solve_two_bone(
     """Positions `(n, 3, 3)` of root, middle and end joints reaching `target`.
 
     FABRIK first; where it fails or the hinge breaks its limit, the PBD
-    correction. Returns the chain and a `(n,)` bool of where FABRIK alone did.
+    correction. lengths: `(2,)`, or `(n, 2)` for chains of different limbs
+    solved together. Returns the chain and a `(n,)` bool of where FABRIK alone did.
     """
     n = root.shape[0]
+    lengths = np.broadcast_to(np.asarray(lengths, dtype=float), (n, 2))
     start = np.empty((n, 3, 3))
     start[:, 0] = root
     d = normalize(target - root)
-    start[:, 1] = root + d * lengths[0]
-    start[:, 2] = start[:, 1] + d * lengths[1]
+    start[:, 1] = root + d * lengths[:, 0, None]
+    start[:, 2] = start[:, 1] + d * lengths[:, 1, None]
     chain, reached = fabrik(start, target, lengths, pole)
     theta = hinge_angle(chain, pole)
     ok = reached & (theta >= -1e-3) & (theta <= max_bend + 1e-6)
     if not np.all(ok):
-        chain[~ok] = pbd_correct(chain[~ok], target[~ok], lengths, pole[~ok], max_bend)
+        chain[~ok] = pbd_correct(chain[~ok], target[~ok], lengths[~ok], pole[~ok], max_bend)
     return chain, ok

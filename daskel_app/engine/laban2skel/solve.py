@@ -15,20 +15,37 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation, RotationSpline, Slerp
+from scipy.spatial.transform import Rotation, RotationSpline
 
 from daskel_app.engine.laban2skel.footsteps import (
     REACH,
     FootstepPlan,
-    SupportSamples,
     plan_footsteps,
     sample_plan,
 )
-from daskel_app.engine.laban2skel.geometry import FORWARD, compose, normalize, yaw
-from daskel_app.engine.laban2skel.gestures import MAX_BEND, solve_chain, solve_limb
+from daskel_app.engine.laban2skel.geometry import (
+    FORWARD,
+    apply,
+    compose,
+    matrix_quat,
+    norm,
+    normalize,
+    quat_matrix,
+    rotvec_matrix,
+    transpose,
+    yaw,
+    yaw_matrix,
+)
+from daskel_app.engine.laban2skel.gestures import (
+    MAX_BEND,
+    solve_chain,
+    solve_limb,
+    stack_limbs,
+)
 from daskel_app.engine.laban2skel.ik import solve_two_bone
 from daskel_app.engine.laban2skel.rig import SIDES, Rig
 from daskel_app.engine.laban2skel.tracks import (
@@ -37,7 +54,7 @@ from daskel_app.engine.laban2skel.tracks import (
     arc_bend,
     arc_midpoints,
     build_tracks,
-    evaluate_direction,
+    evaluate_directions,
     evaluate_twist,
 )
 from daskel_app.notation.score import Score
@@ -114,6 +131,7 @@ def solve_gesture_poses(
     Joints the gestures do not move (the root, clavicles, fingers) stay at
     their rest rotation; the root's facing is applied per frame later.
     groups: solve only these joint groups (GROUPS); the others stay at rest.
+    Both arms (and both legs) are solved in one batch of 2K rows.
     """
     groups = set(GROUPS) if groups is None else groups
     beats = np.asarray(beats, dtype=float)
@@ -121,71 +139,94 @@ def solve_gesture_poses(
     n_joints = rig.skeleton.joint_count
     quats = np.zeros((k, n_joints, 4))
     quats[..., 3] = 1.0
+    if k == 0:
+        return quats
+    joints: list[int] = []
+    mats: list[np.ndarray] = []  # local rotation matrices (k, 3, 3) of `joints`
 
     def tw(name: str) -> np.ndarray:
         return evaluate_twist(twists[name], beats)
 
-    def direction(name: str, follow: np.ndarray | None = None) -> np.ndarray:
-        d, weight = evaluate_direction(directions[name], beats, follow)
-        if follow is not None:
-            d = np.where(weight[:, None] >= 1.0 - 1e-12, np.nan, d)
-        return d
+    def directions_of(requests: dict[str, np.ndarray | None]) -> dict[str, np.ndarray]:
+        """The directions of several parts at once; a part following its limb
+        (weight 1) is NaN, for solve_limb to bend it about its natural hinge."""
+        names = list(requests)
+        found = evaluate_directions([(directions[p], requests[p]) for p in names], beats)
+        out = {}
+        for name, (d, weight) in zip(names, found, strict=True):
+            if requests[name] is not None:
+                d = np.where(weight[:, None] >= 1.0 - 1e-12, np.nan, d)
+            out[name] = d
+        return out
 
-    identity = Rotation.identity(k)
-    spine_world = identity
-    if groups & {"spine", "neck", "arm_left", "arm_right"}:
-        body_dir = direction("body")
-        spine_locals, spine_world = solve_chain(rig.spine, identity, body_dir, tw("body"), rig.rest)
-        for j, r in zip(rig.spine.joints, spine_locals, strict=True):
-            quats[:, j] = r.as_quat()
+    arms = [s for s in SIDES if f"arm_{s}" in groups]
+    legs = [s for s in SIDES if f"leg_{s}" in groups]
+    upper_body = bool(groups & {"spine", "neck", "arm_left", "arm_right"})
+    # the parts' directions in three rounds: the lower parts follow the upper ones
+    first: dict[str, np.ndarray | None] = {}
+    if upper_body:
+        first["body"] = None
     if "neck" in groups:
-        neck_parent = _world_of_parent(rig, rig.neck.joints[0], spine_world)
-        neck_locals, _ = solve_chain(rig.neck, neck_parent, direction("head"), tw("head"), rig.rest)
-        for j, r in zip(rig.neck.joints, neck_locals, strict=True):
-            quats[:, j] = r.as_quat()
-    for s in SIDES:
-        if f"arm_{s}" in groups:
-            upper = direction(f"upper_arm_{s}")
-            lower = direction(f"lower_arm_{s}", follow=upper)
-            hand = direction(f"hand_{s}", follow=np.where(np.isnan(lower), upper, lower))
-            arm = rig.arms[s]
-            pose = solve_limb(
-                arm,
-                _world_of_parent(rig, arm.root, spine_world),
-                upper,
-                lower,
-                hand,
-                bend=arc_bend(directions[f"upper_arm_{s}"], beats),
-                upper_twist=tw(f"upper_arm_{s}"),
-                lower_twist=tw(f"lower_arm_{s}"),
-                end_twist=tw(f"hand_{s}"),
-            )
-            quats[:, arm.root] = pose.root.as_quat()
-            quats[:, arm.middle] = pose.middle.as_quat()
-            quats[:, arm.end] = pose.end.as_quat()
-        if f"leg_{s}" in groups:
-            leg = rig.legs[s]
-            thigh = direction(f"leg_{s}")
-            shin = direction(f"lower_leg_{s}", follow=thigh)
-            pose = solve_limb(
-                leg,
-                identity,
-                thigh,
-                shin,
-                None,
-                upper_twist=tw(f"leg_{s}"),
-                lower_twist=tw(f"lower_leg_{s}"),
-                end_limit=None,
-            )
-            quats[:, leg.root] = pose.root.as_quat()
-            quats[:, leg.middle] = pose.middle.as_quat()
+        first["head"] = None
+    first |= {f"upper_arm_{s}": None for s in arms} | {f"leg_{s}": None for s in legs}
+    d = directions_of(first)
+    second = {f"lower_arm_{s}": d[f"upper_arm_{s}"] for s in arms}
+    d |= directions_of(second | {f"lower_leg_{s}": d[f"leg_{s}"] for s in legs})
+    third = {}
+    for s in arms:
+        upper, lower = d[f"upper_arm_{s}"], d[f"lower_arm_{s}"]
+        third[f"hand_{s}"] = np.where(np.isnan(lower), upper, lower)
+    d |= directions_of(third)
+
+    identity = np.broadcast_to(np.eye(3), (k, 3, 3))
+    spine_world = identity
+    if upper_body:
+        spine_locals, spine_world = solve_chain(
+            rig.spine, identity, d["body"], tw("body"), rig.rest
+        )
+        if "spine" in groups:
+            joints += rig.spine.joints
+            mats += spine_locals
+    if "neck" in groups:
+        neck_locals, _ = solve_chain(rig.neck, spine_world, d["head"], tw("head"), rig.rest)
+        joints += rig.neck.joints
+        mats += neck_locals
+    if arms:
+        limbs = [rig.arms[s] for s in arms]
+        pose = solve_limb(
+            stack_limbs(limbs, [k] * len(arms)),
+            np.concatenate([spine_world] * len(arms)),
+            np.concatenate([d[f"upper_arm_{s}"] for s in arms]),
+            np.concatenate([d[f"lower_arm_{s}"] for s in arms]),
+            np.concatenate([d[f"hand_{s}"] for s in arms]),
+            bend=np.concatenate([arc_bend(directions[f"upper_arm_{s}"], beats) for s in arms]),
+            upper_twist=np.concatenate([tw(f"upper_arm_{s}") for s in arms]),
+            lower_twist=np.concatenate([tw(f"lower_arm_{s}") for s in arms]),
+            end_twist=np.concatenate([tw(f"hand_{s}") for s in arms]),
+        )
+        for i, arm in enumerate(limbs):
+            rows = slice(i * k, (i + 1) * k)
+            joints += [arm.root, arm.middle, arm.end]
+            mats += [pose.root[rows], pose.middle[rows], pose.end[rows]]
+    if legs:
+        limbs = [rig.legs[s] for s in legs]
+        pose = solve_limb(
+            stack_limbs(limbs, [k] * len(legs)),
+            np.broadcast_to(np.eye(3), (k * len(legs), 3, 3)),
+            np.concatenate([d[f"leg_{s}"] for s in legs]),
+            np.concatenate([d[f"lower_leg_{s}"] for s in legs]),
+            None,
+            upper_twist=np.concatenate([tw(f"leg_{s}") for s in legs]),
+            lower_twist=np.concatenate([tw(f"lower_leg_{s}") for s in legs]),
+            end_limit=None,
+        )
+        for i, leg in enumerate(limbs):
+            rows = slice(i * k, (i + 1) * k)
+            joints += [leg.root, leg.middle]
+            mats += [pose.root[rows], pose.middle[rows]]
+    if joints:
+        quats[:, joints] = matrix_quat(np.stack(mats, axis=1))
     return quats
-
-
-def _world_of_parent(rig: Rig, joint: int, spine_world: Rotation) -> Rotation:
-    """World rotation of `joint`'s parent, given the spine top's; joints between
-    them hold their rest rotation (identity)."""
-    return spine_world
 
 
 def solve_keyframes(score: Score, rig: Rig) -> Keyframes:
@@ -203,40 +244,62 @@ def refine_keyframes(
     twists: dict[str, TwistTrack],
     lo: float = -math.inf,
     hi: float = math.inf,
+    solve: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> Keyframes:
     """Add keyframes between any two in [lo, hi] whose poses are more than
     MAX_KEY_ANGLE apart at some joint, until none are (slerp between poses
     almost half a turn apart has no clear way round). Deterministic and local:
-    the same keys give the same result, however they were reached."""
-    beats, rotations = keys.beats, keys.rotations
+    the same keys give the same result, however they were reached, and only the
+    keyframes in [lo, hi] are looked at.
+
+    solve: gives the poses `(k, joints, 4)` at new keyframe beats `(k,)`; by
+    default solve_gesture_poses (the live session passes one that reuses what an
+    edit did not change)."""
+    if solve is None:
+
+        def solve(beats: np.ndarray) -> np.ndarray:
+            return solve_gesture_poses(rig, directions, twists, beats)
+
+    first = int(np.searchsorted(keys.beats, lo - 1e-9, side="left"))
+    last = int(np.searchsorted(keys.beats, hi + 1e-9, side="right"))
+    if last - first < 2:
+        return keys
+    beats, rotations = keys.beats[first:last], keys.rotations[first:last]
     moving = ~np.all(np.abs(rotations[:, :, :3]) < 1e-15, axis=(0, 2))
+    added = False
     for _ in range(REFINE_DEPTH):
-        first = int(np.searchsorted(beats, lo - 1e-9, side="left"))
-        last = int(np.searchsorted(beats, hi + 1e-9, side="right"))
-        if last - first < 2:
+        if not np.any(moving):
             break
-        window = rotations[first:last][:, moving]
+        window = rotations[:, moving]
         a = Rotation.from_quat(window[:-1].reshape(-1, 4))
         b = Rotation.from_quat(window[1:].reshape(-1, 4))
-        angle = compose(a.inv(), b).magnitude().reshape(last - first - 1, -1).max(axis=1)
-        gaps = np.diff(beats[first:last])
-        split = first + np.flatnonzero((angle > MAX_KEY_ANGLE) & (gaps > MIN_KEY_GAP))
+        angle = compose(a.inv(), b).magnitude().reshape(beats.size - 1, -1).max(axis=1)
+        gaps = np.diff(beats)
+        split = np.flatnonzero((angle > MAX_KEY_ANGLE) & (gaps > MIN_KEY_GAP))
         if split.size == 0:
             break
         # enough keys at once that each piece likely turns less than the limit
-        pieces = np.ceil(angle[split - first] / (0.8 * MAX_KEY_ANGLE)).astype(int)
+        pieces = np.ceil(angle[split] / (0.8 * MAX_KEY_ANGLE)).astype(int)
         mids = np.concatenate(
             [
                 beats[i] + (beats[i + 1] - beats[i]) * np.arange(1, k) / k
                 for i, k in zip(split, np.maximum(pieces, 2), strict=True)
             ]
         )
-        fresh = solve_gesture_poses(rig, directions, twists, mids)
+        fresh = solve(mids)
         order = np.argsort(np.concatenate([beats, mids]), kind="stable")
         beats = np.concatenate([beats, mids])[order]
         rotations = np.concatenate([rotations, fresh])[order]
         moving |= ~np.all(np.abs(fresh[:, :, :3]) < 1e-15, axis=(0, 2))
-    return Keyframes(beats, rotations)
+        added = True
+    if not added:
+        return keys
+    if first == 0 and last == keys.beats.size:
+        return Keyframes(beats, rotations)
+    return Keyframes(
+        np.concatenate([keys.beats[:first], beats, keys.beats[last:]]),
+        np.concatenate([keys.rotations[:first], rotations, keys.rotations[last:]]),
+    )
 
 
 def leg_gesture_weight(score: Score, side: str, beats: np.ndarray) -> np.ndarray:
@@ -256,7 +319,11 @@ def leg_gesture_weight(score: Score, side: str, beats: np.ndarray) -> np.ndarray
     supports = score.for_part(f"support_{side}")
     starts = [s.start for s in supports]
     first, last = float(beats.min()), float(beats.max())
-    for m in gestures:
+    # the gestures whose next support is over before these beats come first (the
+    # supports do not overlap): skip them all at once
+    over = bisect.bisect_left([s.start + 0.4 * s.duration for s in supports], first)
+    skip = bisect.bisect_right([m.start for m in gestures], starts[over - 1]) if over else 0
+    for m in gestures[skip:]:
         if m.start > last:
             break
         i = bisect.bisect_left(starts, m.start)
@@ -301,11 +368,37 @@ def interpolate_keyframes(
         keep = np.zeros_like(moving)
         keep[joints] = True
         moving &= keep
-    for j in np.flatnonzero(moving):
-        rot = Rotation.from_quat(rotations[:, j])
-        interp = RotationSpline(key_beats, rot) if smooth else Slerp(key_beats, rot)
-        out[:, j] = interp(beats).as_quat()
+    which = np.flatnonzero(moving)
+    if which.size == 0:
+        return out
+    if smooth:
+        for j in which:
+            out[:, j] = RotationSpline(key_beats, Rotation.from_quat(rotations[:, j]))(
+                beats
+            ).as_quat()
+    else:
+        out[:, which] = slerp_joints(key_beats, rotations[:, which], beats)
     return out
+
+
+def slerp_joints(key_beats: np.ndarray, quats: np.ndarray, beats: np.ndarray) -> np.ndarray:
+    """scipy's Slerp of every joint at once: quaternions `(n, J, 4)` at `beats`
+    `(n,)` (within the keys) between keyframes `(K, J, 4)` at `key_beats` `(K,)`.
+
+    The same steps as `Slerp(key_beats, Rotation.from_quat(quats[:, j]))(beats)`
+    for each joint j, on one stack of all joints (a Slerp per joint costs scipy's
+    call overhead J times over)."""
+    n_keys, n_joints = quats.shape[:2]
+    rots = Rotation.from_quat(quats[:-1].reshape(-1, 4))
+    rotvecs = (rots.inv() * Rotation.from_quat(quats[1:].reshape(-1, 4))).as_rotvec()
+    ind = np.searchsorted(key_beats, beats) - 1
+    ind[beats == key_beats[0]] = 0
+    if np.any((ind < 0) | (ind > n_keys - 2)):
+        raise ValueError("beats outside the keyframes")
+    alpha = (beats - key_beats[ind]) / np.diff(key_beats)[ind]
+    rows = (ind[:, None] * n_joints + np.arange(n_joints)).ravel()
+    step = Rotation.from_rotvec(rotvecs[rows] * np.repeat(alpha, n_joints)[:, None])
+    return (rots[rows] * step).as_quat().reshape(beats.size, n_joints, 4)
 
 
 def frame_beats(score: Score, fps: float) -> np.ndarray:
@@ -316,6 +409,54 @@ def frame_beats(score: Score, fps: float) -> np.ndarray:
     return np.arange(n_frames) / fps / spb
 
 
+@dataclass
+class LegPoses:
+    """What the supporting legs are at some frames `(n,)`, from the footstep plan
+    and the leg gestures' timing alone (not from the keyframes): the live session
+    keeps it, so that a gesture edit that moves no support and no leg gesture's
+    timing only blends the new keyframes into it (`finish_legs`).
+
+    root: `(n, 3)` the pelvis, lowered where a planted foot would be out of
+    reach; hips: `(n, 4)` its rotation (the facing) and hips_world `(n, 3, 3)`;
+    weights: side → `(n,)` how much the leg follows its gesture (0–1); ik: side →
+    `(n, 3, 3, 3)` the hip, knee and ankle local rotation matrices of the IK
+    solution (meaningful where the weight is under 1) and ik_quat `(n, 3, 4)`
+    the same as quaternions; toes: side → `(n, 4)` the toe's local rotation
+    (None without a toe joint)."""
+
+    root: np.ndarray
+    hips: np.ndarray
+    hips_world: np.ndarray
+    weights: dict[str, np.ndarray]
+    ik: dict[str, np.ndarray]
+    ik_quat: dict[str, np.ndarray]
+    toes: dict[str, np.ndarray | None]
+
+    def rows(self, sel) -> LegPoses:
+        """The same at a subset of the frames (a slice or a mask)."""
+        return LegPoses(
+            self.root[sel],
+            self.hips[sel],
+            self.hips_world[sel],
+            {s: w[sel] for s, w in self.weights.items()},
+            {s: m[sel] for s, m in self.ik.items()},
+            {s: q[sel] for s, q in self.ik_quat.items()},
+            {s: None if t is None else t[sel] for s, t in self.toes.items()},
+        )
+
+    def put(self, sel, other: LegPoses) -> None:
+        """Write `other` into the frames `sel`."""
+        self.root[sel] = other.root
+        self.hips[sel] = other.hips
+        self.hips_world[sel] = other.hips_world
+        for s in self.weights:
+            self.weights[s][sel] = other.weights[s]
+            self.ik[s][sel] = other.ik[s]
+            self.ik_quat[s][sel] = other.ik_quat[s]
+            if self.toes[s] is not None:
+                self.toes[s][sel] = other.toes[s]
+
+
 def pose_frames(
     score: Score,
     rig: Rig,
@@ -323,18 +464,19 @@ def pose_frames(
     plan: FootstepPlan,
     beats: np.ndarray,
     smooth: bool = False,
+    legs: LegPoses | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Local rotations `(n, joints, 4)` and root positions `(n, 3)` at `beats`.
 
     Each frame depends only on its neighbouring keyframes and on the plan, so
-    any subset of frames can be posed on its own (the live session does)."""
+    any subset of frames can be posed on its own (the live session does).
+    legs: `support_legs` at these beats, if known already."""
     local = interpolate_keyframes(keys, beats, smooth)
-    samples = sample_plan(plan, beats)
-    root = samples.pelvis.copy()
-    hips_world = yaw(samples.facing)
-    local[:, rig.hips] = hips_world.as_quat()
-    _solve_legs(score, rig, beats, samples, root, hips_world, local)
-    return local, root
+    if legs is None:
+        fixed = legs_follow_plan_alone(rig)
+        legs = support_legs(score, rig, plan, beats, None if fixed else local)
+    finish_legs(rig, legs, local)
+    return local, legs.root.copy()
 
 
 def animate(
@@ -350,17 +492,32 @@ def animate(
     return Motion(rig.skeleton, local, root, fps)
 
 
-def _solve_legs(
+def legs_follow_plan_alone(rig: Rig) -> bool:
+    """True if no joint between the pelvis and a hip joint is moved by the
+    keyframes (they stay at rest): then `support_legs` needs no keyframes."""
+    moved = {j for g in GROUPS for j in group_joints(rig, g)}
+    return not any(j in moved for s in SIDES for j in _between(rig, rig.hips, rig.legs[s].root))
+
+
+def support_legs(
     score: Score,
     rig: Rig,
+    plan: FootstepPlan,
     beats: np.ndarray,
-    samples: SupportSamples,
-    root: np.ndarray,
-    hips_world: Rotation,
-    local: np.ndarray,
-) -> None:
+    local: np.ndarray | None = None,
+) -> LegPoses:
+    """The legs at `beats` as the plan and the leg gestures' timing make them
+    (see LegPoses): planted feet, foot roll, the pelvis lowered to keep them in
+    reach, and both legs solved by IK (FABRIK, then the PBD correction) in one batch.
+
+    local: the keyframes' rotations `(n, joints, 4)` at these beats, needed only
+    where a joint between the pelvis and a hip joint moves (see
+    legs_follow_plan_alone)."""
+    samples = sample_plan(plan, beats)
+    root = samples.pelvis.copy()
+    hips = yaw(samples.facing)
+    hips_world = hips.as_matrix()
     rest = rig.rest
-    n = beats.size
     hip_offsets = {s: rest[rig.legs[s].root] - rest[rig.hips] for s in SIDES}
     limit = REACH * rig.leg_length
     ankles, feet, toes = {}, {}, {}
@@ -373,8 +530,8 @@ def _solve_legs(
         ankle, foot, toe = _foot_pose(rig, s, samples.ground[s], samples.yaw[s], heel, up)
         # foot roll (LabanDancer 3.3.3): a planted foot out of the hip's reach
         # rises onto its ball before the pelvis has to drop
-        hip = root + hips_world.apply(np.tile(hip_offsets[s], (n, 1)))
-        far = down[s] & (up <= 0.0) & (np.linalg.norm(ankle - hip, axis=-1) > limit)
+        hip = root + apply(hips_world, hip_offsets[s])
+        far = down[s] & (up <= 0.0) & (norm(ankle - hip) > limit)
         if np.any(far):
             lo = heel[far].copy()
             hi = np.full(lo.shape, MAX_ROLL)
@@ -382,7 +539,7 @@ def _solve_legs(
             ankle_at = _ankle_on_ball(rig, s, g, y)
             for _ in range(12):  # 0.12 m / 2**12: 0.03 mm
                 mid = 0.5 * (lo + hi)
-                over = np.linalg.norm(ankle_at(mid) - hip[far], axis=-1) > limit
+                over = norm(ankle_at(mid) - hip[far]) > limit
                 lo = np.where(over, mid, lo)
                 hi = np.where(over, hi, mid)
             heel[far] = hi
@@ -391,94 +548,138 @@ def _solve_legs(
         ankles[s], feet[s], toes[s] = ankle, foot, toe
     # keep planted feet in reach: lower the pelvis where a leg would still overstretch
     for s in SIDES:
-        hip = root + hips_world.apply(np.tile(hip_offsets[s], (n, 1)))
+        hip = root + apply(hips_world, hip_offsets[s])
         d = ankles[s] - hip
         horizontal = np.hypot(d[:, 0], d[:, 2])
         need = np.sqrt(np.clip(limit * limit - horizontal**2, 0.0, None))
-        too_far = np.linalg.norm(d, axis=-1) > limit
+        too_far = norm(d) > limit
         drop = np.where(too_far & down[s], (hip[:, 1] - ankles[s][:, 1]) - need, 0.0)
         root[:, 1] -= np.maximum(drop, 0.0)
+    legs = [rig.legs[s] for s in SIDES]
+    need = {s: weights[s] < 1.0 for s in SIDES}  # the leg is (partly) on the floor
+    counts = [int(need[s].sum()) for s in SIDES]
+    n = beats.size
+    ik = {s: np.broadcast_to(np.eye(3), (n, 3, 3, 3)).copy() for s in SIDES}
+    ik_quat = {s: np.tile([0.0, 0.0, 0.0, 1.0], (n, 3, 1)) for s in SIDES}
+    if sum(counts):
+        parents, hips_at, poles = [], [], []
+        for s in SIDES:
+            parent = hips_world[need[s]]
+            hips_at.append(root[need[s]] + apply(parent, hip_offsets[s]))
+            poles.append(apply(parent, FORWARD))
+            for j in _between(rig, rig.hips, rig.legs[s].root):
+                if local is not None:  # else at rest: identity (legs_follow_plan_alone)
+                    parent = parent @ quat_matrix(local[need[s], j])
+            parents.append(parent)
+        lengths = np.concatenate(
+            [
+                np.tile([leg.upper_length, leg.lower_length], (c, 1))
+                for leg, c in zip(legs, counts, strict=True)
+            ]
+        )
+        chain, _ = solve_two_bone(
+            np.concatenate(hips_at),
+            np.concatenate([ankles[s][need[s]] for s in SIDES]),
+            lengths,
+            np.concatenate(poles),
+            MAX_BEND,
+        )
+        pose = solve_limb(
+            stack_limbs(legs, counts),
+            np.concatenate(parents),
+            chain[:, 1] - chain[:, 0],
+            chain[:, 2] - chain[:, 1],
+            None,
+            end_limit=None,
+            end_world=np.concatenate([feet[s][need[s]] for s in SIDES]),
+        )
+        solved = np.stack([pose.root, pose.middle, pose.end], axis=1)  # (m, 3, 3, 3)
+        quats = matrix_quat(solved)
+        start = 0
+        for s, c in zip(SIDES, counts, strict=True):
+            ik[s][need[s]] = solved[start : start + c]
+            ik_quat[s][need[s]] = quats[start : start + c]
+            start += c
+    toe_quats = {s: None if toes[s] is None else toes[s].as_quat() for s in SIDES}
+    return LegPoses(root, hips.as_quat(), hips_world, weights, ik, ik_quat, toe_quats)
+
+
+def finish_legs(rig: Rig, legs: LegPoses, local: np.ndarray) -> None:
+    """Write the pelvis' rotation and both legs into `local` `(n, joints, 4)`,
+    which holds the keyframes' rotations at these frames: a leg on the floor takes
+    its IK pose, a lifting leg blends from it toward its gesture, a gesturing leg
+    keeps its foot above the floor."""
+    local[:, rig.hips] = legs.hips
+    joints = {s: [rig.legs[s].root, rig.legs[s].middle, rig.legs[s].end] for s in SIDES}
+    out = {}
+    for s in SIDES:
+        out[s] = local[:, joints[s]]  # a copy: the gesture's pose
+        out[s][:, 2] = [0.0, 0.0, 0.0, 1.0]  # a gesturing foot continues its shin
+    # lifting into (or out of) a leg gesture: from the IK pose toward the gesture
+    blend = {s: (legs.weights[s] > 0.0) & (legs.weights[s] < 1.0) for s in SIDES}
+    if any(np.any(b) for b in blend.values()):
+        a = np.concatenate([legs.ik[s][blend[s]] for s in SIDES])
+        b = quat_matrix(np.concatenate([out[s][blend[s]] for s in SIDES]))
+        w = np.concatenate([legs.weights[s][blend[s]] for s in SIDES])
+        rel = Rotation.from_matrix((transpose(a) @ b).reshape(-1, 3, 3), assume_valid=True)
+        rel = rel.as_rotvec().reshape(-1, 3, 3) * w[:, None, None]
+        mixed = matrix_quat(a @ rotvec_matrix(rel))
+        start = 0
+        for s in SIDES:
+            c = int(blend[s].sum())
+            out[s][blend[s]] = mixed[start : start + c]
+            start += c
     for s in SIDES:
         leg = rig.legs[s]
-        joints = [leg.root, leg.middle, leg.end]
-        w = weights[s]
-        ik = local[:, joints].copy()
-        ik[:, 2] = [0.0, 0.0, 0.0, 1.0]  # a gesturing foot continues its shin
-        need = w < 1.0  # frames where the leg is (partly) on the floor: solve it by IK
-        if np.any(need):
-            hip = root[need] + hips_world[need].apply(np.tile(hip_offsets[s], (int(need.sum()), 1)))
-            pole = hips_world[need].apply(np.tile(FORWARD, (int(need.sum()), 1)))
-            lengths = np.array([leg.upper_length, leg.lower_length])
-            chain, _ = solve_two_bone(hip, ankles[s][need], lengths, pole, MAX_BEND)
-            parent = hips_world[need]
-            for j in _between(rig, rig.hips, leg.root):
-                parent = compose(parent, Rotation.from_quat(local[need, j]))
-            pose = solve_limb(
-                leg,
-                parent,
-                chain[:, 1] - chain[:, 0],
-                chain[:, 2] - chain[:, 1],
-                None,
-                end_limit=None,
-                end_world=feet[s][need],
-            )
-            solved = np.stack([pose.root.as_quat(), pose.middle.as_quat(), pose.end.as_quat()], 1)
-            blend = need & (w > 0.0)
-            if np.any(blend):
-                # lifting into (or out of) a leg gesture: from the IK pose toward the gesture
-                wb = w[blend][:, None]
-                sub = blend[need]
-                for i in range(3):
-                    a = Rotation.from_quat(solved[sub, i])
-                    b = Rotation.from_quat(ik[blend, i])
-                    rel = compose(a.inv(), b).as_rotvec() * wb
-                    solved[sub, i] = compose(a, Rotation.from_rotvec(rel)).as_quat()
-            ik[need] = solved
+        w = legs.weights[s]
+        on_floor = w <= 0.0
+        out[s][on_floor] = legs.ik_quat[s][on_floor]
         lifted = w > 0.0
         if np.any(lifted):
-            ik[lifted] = _keep_above_floor(rig, s, root[lifted], hips_world[lifted], ik[lifted])
-        local[:, joints] = ik
-        if toes[s] is not None and leg.toe is not None:
-            local[:, leg.toe] = np.where(lifted[:, None], [0.0, 0.0, 0.0, 1.0], toes[s].as_quat())
+            out[s][lifted] = _keep_above_floor(
+                rig, s, legs.root[lifted], legs.hips_world[lifted], out[s][lifted]
+            )
+        local[:, joints[s]] = out[s]
+        if legs.toes[s] is not None and leg.toe is not None:
+            local[:, leg.toe] = np.where(lifted[:, None], [0.0, 0.0, 0.0, 1.0], legs.toes[s])
 
 
 def _keep_above_floor(
-    rig: Rig, side: str, root: np.ndarray, hips_world: Rotation, quats: np.ndarray
+    rig: Rig, side: str, root: np.ndarray, hips_world: np.ndarray, quats: np.ndarray
 ) -> np.ndarray:
     """A gesturing leg whose ankle would go below its standing height is bent
     at the knee, in the plane it already moves in, until the ankle is back up
     (LabanDancer 3.3.5: the foot never goes through the floor).
 
-    quats: `(n, 3, 4)` local rotations of hip, knee and ankle; returns them, corrected."""
+    hips_world: `(n, 3, 3)`; quats: `(n, 3, 4)` local rotations of hip, knee and
+    ankle; returns them, corrected."""
     leg = rig.legs[side]
     rest = rig.rest
-    n = root.shape[0]
-    hip = root + hips_world.apply(np.tile(rest[leg.root] - rest[rig.hips], (n, 1)))
-    root_world = compose(hips_world, Rotation.from_quat(quats[:, 0]))
-    knee = hip + root_world.apply(np.tile(rest[leg.middle] - rest[leg.root], (n, 1)))
-    mid_world = compose(root_world, Rotation.from_quat(quats[:, 1]))
-    ankle = knee + mid_world.apply(np.tile(rest[leg.end] - rest[leg.middle], (n, 1)))
+    hip = root + apply(hips_world, rest[leg.root] - rest[rig.hips])
+    local = quat_matrix(quats)
+    root_world = hips_world @ local[:, 0]
+    knee = hip + apply(root_world, rest[leg.middle] - rest[leg.root])
+    mid_world = root_world @ local[:, 1]
+    ankle = knee + apply(mid_world, rest[leg.end] - rest[leg.middle])
     out = quats.copy()
     # first the foot flexes up, so that its toes clear the floor
-    foot_world = compose(mid_world, Rotation.from_quat(quats[:, 2]))
+    foot_world = mid_world @ local[:, 2]
     points = [leg.tip - rest[leg.end]] + ([rest[leg.toe] - rest[leg.end]] if leg.toe else [])
     lowest = _lowest_point(ankle, foot_world, points)
     under = lowest < -1e-9
     if np.any(under):
-        axis = mid_world[under].apply(np.tile([1.0, 0.0, 0.0], (int(under.sum()), 1)))
+        axis = apply(mid_world[under], [1.0, 0.0, 0.0])
+        foot_under = foot_world[under]
         lo, hi = np.zeros(int(under.sum())), np.full(int(under.sum()), MAX_FLEX)
         for _ in range(14):
             mid = 0.5 * (lo + hi)
-            flexed = compose(Rotation.from_rotvec(-axis * mid[:, None]), foot_world[under])
+            flexed = rotvec_matrix(-axis * mid[:, None]) @ foot_under
             still = _lowest_point(ankle[under], flexed, points) < 0.0
             lo, hi = np.where(still, mid, lo), np.where(still, hi, mid)
-        flexed = compose(Rotation.from_rotvec(-axis * hi[:, None]), foot_world[under])
-        foot_world_under = flexed
-        local_end = compose(mid_world[under].inv(), flexed)
-        out[under, 2] = local_end.as_quat()
-        fw = foot_world.as_quat()
-        fw[under] = foot_world_under.as_quat()
-        foot_world = Rotation.from_quat(fw)
+        flexed = rotvec_matrix(-axis * hi[:, None]) @ foot_under
+        out[under, 2] = matrix_quat(transpose(mid_world[under]) @ flexed)
+        foot_world = foot_world.copy()
+        foot_world[under] = flexed
     # then, if the ankle itself is too low, the knee bends
     floor_height = MIN_ANKLE
     low = ankle[:, 1] < floor_height - 1e-9
@@ -490,8 +691,8 @@ def _keep_above_floor(
     line = normalize(ankle[low] - hip[low])
     bend = knee[low] - hip[low]
     bend = bend - np.sum(bend * line, axis=-1, keepdims=True) * line
-    forward = hips_world[low].apply(np.tile(FORWARD, (int(low.sum()), 1)))
-    pole = np.where(np.linalg.norm(bend, axis=-1, keepdims=True) > 1e-3, bend, forward)
+    forward = apply(hips_world[low], FORWARD)
+    pole = np.where(norm(bend, keepdims=True) > 1e-3, bend, forward)
     lengths = np.array([leg.upper_length, leg.lower_length])
     chain, _ = solve_two_bone(hip[low], target, lengths, pole, MAX_BEND)
     pose = solve_limb(
@@ -503,16 +704,16 @@ def _keep_above_floor(
         end_limit=None,
         end_world=foot_world[low],
     )
-    out[low] = np.stack([pose.root.as_quat(), pose.middle.as_quat(), pose.end.as_quat()], 1)
+    out[low] = matrix_quat(np.stack([pose.root, pose.middle, pose.end], axis=1))
     return out
 
 
-def _lowest_point(ankle: np.ndarray, foot_world: Rotation, points: list[np.ndarray]) -> np.ndarray:
-    """Height `(n,)` of the lowest of the foot's points (rest offsets from the ankle)."""
-    n = ankle.shape[0]
-    return np.min(
-        [ankle[:, 1] + foot_world.apply(np.tile(v, (n, 1)))[:, 1] for v in points], axis=0
-    )
+def _lowest_point(
+    ankle: np.ndarray, foot_world: np.ndarray, points: list[np.ndarray]
+) -> np.ndarray:
+    """Height `(n,)` of the lowest of the foot's points (rest offsets from the ankle);
+    foot_world: `(n, 3, 3)`."""
+    return np.min([ankle[:, 1] + apply(foot_world, v)[:, 1] for v in points], axis=0)
 
 
 def _ankle_on_ball(rig: Rig, side: str, ground: np.ndarray, heading: np.ndarray):
@@ -521,20 +722,18 @@ def _ankle_on_ball(rig: Rig, side: str, ground: np.ndarray, heading: np.ndarray)
     with what does not depend on the heel worked out once."""
     leg = rig.legs[side]
     rest = rig.rest
-    n = ground.shape[0]
     pivot = rest[leg.toe] if leg.toe is not None else leg.tip
     v = rest[leg.end] - pivot  # ball → ankle at rest
     length = float(np.linalg.norm(v))
     angle0 = math.atan2(v[1], math.hypot(v[0], v[2]))
-    turn = yaw(heading)
-    ball = ground + turn.apply(np.tile([-v[0], 0.0, -v[2]], (n, 1)))
+    turn = yaw_matrix(heading)
+    ball = ground + apply(turn, [-v[0], 0.0, -v[2]])
     ball[:, 1] = pivot[1] - rig.floor
-    vs = np.tile(v, (n, 1))
 
     def ankle(heel: np.ndarray) -> np.ndarray:
         pitch = np.arcsin(np.clip((v[1] + heel) / length, -1.0, 1.0)) - angle0
-        pitched = Rotation.from_rotvec(np.outer(pitch, [1.0, 0.0, 0.0])).apply(vs)
-        return ball + turn.apply(pitched)
+        pitched = apply(rotvec_matrix(np.outer(pitch, [1.0, 0.0, 0.0])), v)
+        return ball + apply(turn, pitched)
 
     return ankle
 
@@ -546,10 +745,10 @@ def _foot_pose(
     heading: np.ndarray,
     heel: np.ndarray,
     toe_up: np.ndarray | None = None,
-) -> tuple[np.ndarray, Rotation, Rotation | None]:
-    """Ankle positions `(n, 3)`, foot world rotations and toe local rotations of a
-    foot on the floor whose heel is raised by `heel` metres `(n,)`, or whose toes
-    are raised by `toe_up` radians about the heel (a heel strike).
+) -> tuple[np.ndarray, np.ndarray, Rotation | None]:
+    """Ankle positions `(n, 3)`, foot world rotations `(n, 3, 3)` and toe local
+    rotations of a foot on the floor whose heel is raised by `heel` metres `(n,)`,
+    or whose toes are raised by `toe_up` radians about the heel (a heel strike).
 
     A raised heel pitches the foot about the ball (the toe joint, or the toe tip
     where the skeleton has none), which stays where it is, and the toes bend
@@ -567,18 +766,22 @@ def _foot_pose(
     pitch = np.arcsin(np.clip((v[1] + heel) / length, -1.0, 1.0)) - angle0
     if toe_up is not None:
         pitch = np.where(toe_up > 0.0, -toe_up, pitch)
-    turn = yaw(heading)
-    foot = compose(turn, Rotation.from_rotvec(np.outer(pitch, [1.0, 0.0, 0.0])))
-    ball = ground + turn.apply(np.tile([-v[0], 0.0, -v[2]], (n, 1)))
+    # the heading and the pitch in one scipy call
+    turns = rotvec_matrix(
+        np.concatenate([np.outer(heading, [0.0, 1.0, 0.0]), np.outer(pitch, [1.0, 0.0, 0.0])])
+    )
+    turn, pitched = turns[:n], turns[n:]
+    foot = turn @ pitched
+    ball = ground + apply(turn, [-v[0], 0.0, -v[2]])
     ball[:, 1] = pivot[1] - rig.floor
-    ankle = ball + foot.apply(np.tile(v, (n, 1)))
+    ankle = ball + apply(foot, v)
     if toe_up is not None and np.any(toe_up > 0.0):
         on_heel = toe_up > 0.0
         # the heel: on the floor under the ankle, HEEL_BACK behind it
         h = np.array([0.0, rig.floor - rest[leg.end][1], -HEEL_BACK])  # ankle → heel at rest
-        heel_point = ground + turn.apply(np.tile([0.0, 0.0, -HEEL_BACK], (n, 1)))
+        heel_point = ground + apply(turn, [0.0, 0.0, -HEEL_BACK])
         heel_point[:, 1] = 0.0
-        ankle_on_heel = heel_point - foot.apply(np.tile(h, (n, 1)))
+        ankle_on_heel = heel_point - apply(foot, h)
         ankle = np.where(on_heel[:, None], ankle_on_heel, ankle)
         pitch = np.where(on_heel, 0.0, pitch)
     toe = Rotation.from_rotvec(np.outer(-pitch, [1.0, 0.0, 0.0])) if leg.toe is not None else None

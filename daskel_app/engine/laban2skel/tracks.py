@@ -21,12 +21,13 @@ Rules taken from DASKEL 4.3 and LabanDancer 3.3:
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from daskel_app.engine.laban2skel.geometry import angle_between, normalize, slerp_vectors
+from daskel_app.engine.laban2skel.geometry import angle_between, norm, normalize, slerp_vectors
 from daskel_app.notation.parts import PART_NAMES, part
 from daskel_app.notation.score import Score
 from daskel_app.notation.symbols import is_turn, turn_degrees
@@ -80,6 +81,19 @@ class DirectionTrack:
             self._arrays = cached
         return cached[1]
 
+    def far_segments(self) -> np.ndarray:
+        """`(F, 2)` t0, t1 of the segments between directions more than
+        ARC_THRESHOLD apart (the far arcs)."""
+        cached = getattr(self, "_far", None)
+        if cached is None or cached[0] != len(self.segments):
+            t0, t1, va, vb = self.arrays()
+            # as _far, row by row (a following state, NaN, is never far)
+            cos = va[:, 0] * vb[:, 0] + va[:, 1] * vb[:, 1] + va[:, 2] * vb[:, 2]
+            far = cos < _COS_ARC
+            cached = (len(self.segments), np.column_stack([t0[far], t1[far]]).reshape(-1, 2))
+            self._far = cached
+        return cached[1]
+
 
 @dataclass
 class TwistTrack:
@@ -131,6 +145,13 @@ def build_tracks(score: Score) -> tuple[dict[str, DirectionTrack], dict[str, Twi
     return directions, twists
 
 
+@functools.cache
+def _target(name: str, code: int) -> np.ndarray:
+    """`part(name).target_vector(code)`, worked out once: the tracks' segments
+    share it, so it must not be changed in place."""
+    return np.array(part(name).target_vector(code), dtype=float)
+
+
 def build_track(score: Score, name: str) -> tuple[DirectionTrack, TwistTrack]:
     """The direction and twist tracks of one gesture part."""
     p = part(name)
@@ -157,7 +178,7 @@ def build_track(score: Score, name: str) -> tuple[DirectionTrack, TwistTrack]:
             continue
         # a reset to 'following' between the last symbol and this one
         state = _apply_resets(track, state, resets, until=m.start)
-        target = p.target_vector(m.code)
+        target = _target(name, m.code)
         track.segments.append((m.start, end, state, target))
         state = target
     _apply_resets(track, state, resets, until=math.inf)
@@ -241,33 +262,62 @@ def evaluate_direction(
     own direction at that beat, `(n, 3)`) and the weight is 1; during a change
     between the two the direction blends along the arc.
     """
+    return evaluate_directions([(track, follow)], beats)[0]
+
+
+def evaluate_directions(
+    requests: list[tuple[DirectionTrack, np.ndarray | None]], beats: np.ndarray
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """`evaluate_direction` of several (track, follow) pairs at the same beats,
+    with the arcs of all of them worked out together (row by row the same)."""
     beats = np.asarray(beats, dtype=float)
     n = beats.shape[0]
-    fol = np.zeros((n, 3)) if follow is None else follow
-    init = track.initial
-    if not track.segments:
+    out: list = [None] * len(requests)
+    pending = []
+    for k, (track, follow) in enumerate(requests):
+        fol = np.zeros((n, 3)) if follow is None else follow
+        init = track.initial
+        if not track.segments:
+            if init is None:
+                out[k] = normalize(fol.copy()), np.ones(n)
+            else:
+                out[k] = np.tile(init, (n, 1)), np.zeros(n)
+            continue
+        t0, t1, va_all, vb_all = track.arrays()
+        i = np.searchsorted(t0, beats, side="right") - 1
+        active = i >= 0
+        j = np.clip(i, 0, None)
+        frac = _fractions(beats, t0[j], t1[j])
+        va, vb = va_all[j], vb_all[j]
+        a_follows = np.isnan(va[:, 0])
+        b_follows = np.isnan(vb[:, 0])
+        va = np.where(a_follows[:, None], fol, va)
+        vb = np.where(b_follows[:, None], fol, vb)
+        weight = a_follows + (b_follows.astype(float) - a_follows) * frac
+        pending.append((k, track, va, vb, frac, weight, active, init, fol))
+    if not pending:
+        return out
+    via = np.concatenate([np.tile(_via(p[1].part), (n, 1)) for p in pending])
+    paths = _arc_rows(
+        np.concatenate([p[2] for p in pending]),
+        np.concatenate([p[3] for p in pending]),
+        np.concatenate([p[4] for p in pending]),
+        via,
+    )
+    for row, (k, _track, _va, _vb, _frac, weight, active, init, fol) in enumerate(pending):
+        path = paths[row * n : (row + 1) * n]
         if init is None:
-            return normalize(fol.copy()), np.ones(n)
-        return np.tile(init, (n, 1)), np.zeros(n)
-    t0, t1, va_all, vb_all = track.arrays()
-    i = np.searchsorted(t0, beats, side="right") - 1
-    active = i >= 0
-    j = np.clip(i, 0, None)
-    frac = _fractions(beats, t0[j], t1[j])
-    va, vb = va_all[j], vb_all[j]
-    a_follows = np.isnan(va[:, 0])
-    b_follows = np.isnan(vb[:, 0])
-    va = np.where(a_follows[:, None], fol, va)
-    vb = np.where(b_follows[:, None], fol, vb)
-    out = arc(track.part, va, vb, frac)
-    weight = a_follows + (b_follows.astype(float) - a_follows) * frac
-    if init is None:
-        out = np.where(active[:, None], out, fol)
-        weight = np.where(active, weight, 1.0)
-    else:
-        out = np.where(active[:, None], out, init)
-        weight = np.where(active, weight, 0.0)
-    return normalize(out), weight
+            path = np.where(active[:, None], path, fol)
+            weight = np.where(active, weight, 1.0)
+        else:
+            path = np.where(active[:, None], path, init)
+            weight = np.where(active, weight, 0.0)
+        out[k] = normalize(path), weight
+    return out
+
+
+def _via(name: str) -> np.ndarray:
+    return np.array(_VIA.get(name, (0.0, -1.0, 0.0)))
 
 
 def arc(name: str, a: np.ndarray, b: np.ndarray, frac: np.ndarray) -> np.ndarray:
@@ -276,37 +326,41 @@ def arc(name: str, a: np.ndarray, b: np.ndarray, frac: np.ndarray) -> np.ndarray
     A great circle, except between directions more than ARC_THRESHOLD apart,
     where the path goes through a waypoint (their bisector, or the part's
     side when they are opposite)."""
+    return _arc_rows(a, b, frac, np.broadcast_to(_via(name), np.shape(a)))
+
+
+def _arc_rows(a: np.ndarray, b: np.ndarray, frac: np.ndarray, via: np.ndarray) -> np.ndarray:
+    """`arc` with the part's side `via` given per row `(n, 3)`: one great-circle
+    interpolation for all rows (a far arc's row goes from its start to the
+    waypoint, or from the waypoint to its end)."""
     angle = angle_between(a, b)
     far = angle > ARC_THRESHOLD
-    out = slerp_vectors(a, b, frac)
-    if np.any(far):
-        mid = normalize(a[far] + b[far])
-        via = np.array(_VIA.get(name, (0.0, -1.0, 0.0)))
-        opposite = np.linalg.norm(a[far] + b[far], axis=-1) < 0.2
-        if np.any(opposite):
-            # a waypoint perpendicular to a, as near as possible to the part's side
-            aa = a[far][opposite]
-            side = via - np.sum(aa * via, axis=-1, keepdims=True) * aa
-            side = np.where(np.linalg.norm(side, axis=-1, keepdims=True) < 1e-6, [0, 1, 0], side)
-            mid[opposite] = normalize(side)
-        f = frac[far]
-        first = f < 0.5
-        path = np.empty((f.size, 3))
-        if np.any(first):
-            path[first] = slerp_vectors(a[far][first], mid[first], 2 * f[first])
-        if np.any(~first):
-            path[~first] = slerp_vectors(mid[~first], b[far][~first], 2 * f[~first] - 1)
-        out[far] = path
-    return out
+    if not np.any(far):
+        return slerp_vectors(a, b, frac)
+    mid = normalize(a[far] + b[far])
+    opposite = norm(a[far] + b[far]) < 0.2
+    if np.any(opposite):
+        # a waypoint perpendicular to a, as near as possible to the part's side
+        aa = a[far][opposite]
+        v = via[far][opposite]
+        side = v - np.sum(aa * v, axis=-1, keepdims=True) * aa
+        side = np.where(norm(side, keepdims=True) < 1e-6, [0, 1, 0], side)
+        mid[opposite] = normalize(side)
+    f = frac[far]
+    first = (f < 0.5)[:, None]
+    p, q, t = a.copy(), b.copy(), np.array(frac, dtype=float)
+    p[far] = np.where(first, a[far], mid)
+    q[far] = np.where(first, mid, b[far])
+    t[far] = np.where(first[:, 0], 2 * f, 2 * f - 1)
+    return slerp_vectors(p, q, t)
 
 
 def arc_bend(track: DirectionTrack, beats: np.ndarray) -> np.ndarray:
     """The elbow bend (radians) an arm makes on the way along a far arc `(n,)`."""
     beats = np.asarray(beats, dtype=float)
-    far = [(t0, t1) for t0, t1, a, b in track.segments if _far(a, b)]
-    if not far:
+    seg = track.far_segments()
+    if seg.shape[0] == 0:
         return np.zeros_like(beats)
-    seg = np.array(far)
     i = np.clip(np.searchsorted(seg[:, 0], beats, side="right") - 1, 0, None)
     inside = (beats > seg[i, 0]) & (beats < seg[i, 1])
     frac = _fractions(beats, seg[i, 0], seg[i, 1])
@@ -316,9 +370,8 @@ def arc_bend(track: DirectionTrack, beats: np.ndarray) -> np.ndarray:
 def arc_midpoints(track: DirectionTrack) -> list[float]:
     """Beats where far arcs pass their waypoint (extra keyframes)."""
     out = []
-    for t0, t1, a, b in track.segments:
-        if _far(a, b):
-            out += [t0 + 0.25 * (t1 - t0), 0.5 * (t0 + t1), t0 + 0.75 * (t1 - t0)]
+    for t0, t1 in track.far_segments().tolist():
+        out += [t0 + 0.25 * (t1 - t0), 0.5 * (t0 + t1), t0 + 0.75 * (t1 - t0)]
     return out
 
 
