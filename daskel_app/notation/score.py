@@ -285,6 +285,52 @@ class Score:
             self.title, self.tempo_bpm, self.beats_per_measure = old
             raise
 
+    def assign(self, other: Score) -> None:
+        """Make this score equal to `other`: header, starting position and movements.
+
+        Listeners hear a ScoreChange for each movement that differs, and only
+        those: in each part, the movements between the longest run both scores
+        share at the start and the longest they share at the end that only one
+        of them holds, paired in order (a changed symbol is one change, removed
+        and added; an inserted or deleted one names only itself). They are told after the whole
+        score has been assigned. As with `set_header`, a changed header or
+        starting position is not told. `other` is a valid Score, so nothing
+        is checked again: O(movements), and the movements (immutable) are
+        shared, not copied; `Score().assign(s)` is a fast `s.copy()`."""
+        if other is self:
+            return
+        self.title, self.tempo_bpm = other.title, other.tempo_bpm
+        self.beats_per_measure = other.beats_per_measure
+        self.starting_position = dict(other.starting_position)
+        changes: list[ScoreChange] = []
+        for name in PART_NAMES:
+            mine, theirs = self._by_part[name], other._by_part[name]
+            if mine == theirs:
+                continue
+            self._by_part[name] = list(theirs)
+            if not self._listeners:
+                continue
+            n = min(len(mine), len(theirs))
+            i = 0
+            while i < n and mine[i] == theirs[i]:
+                i += 1
+            j = 0
+            while j < n - i and mine[-1 - j] == theirs[-1 - j]:
+                j += 1
+            gone, new = mine[i : len(mine) - j], theirs[i : len(theirs) - j]
+            both = set(gone) & set(new)
+            if both:  # held by both, between changed ones: not a change
+                gone = [m for m in gone if m not in both]
+                new = [m for m in new if m not in both]
+            for k in range(max(len(gone), len(new))):
+                changes.append(
+                    ScoreChange(
+                        gone[k] if k < len(gone) else None, new[k] if k < len(new) else None
+                    )
+                )
+        for change in changes:
+            self._notify(change)
+
     # --- listeners ------------------------------------------------------------------
 
     def add_listener(self, listener: Callable[[ScoreChange], None]) -> None:

@@ -13,6 +13,7 @@ frame's SpineBase is above the origin. docs/kinect.md says how and why.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from os import PathLike
 
 import numpy as np
@@ -96,24 +97,39 @@ DEFAULT_FPS = 30.0
 
 NOT_TRACKED, INFERRED, TRACKED = 0, 1, 2
 MAX_BYTES = 512 * 1024 * 1024
+PROGRESS_LINES = 2000  # lines between two progress reports
 
 
-def read_kinect_csv(path: str | PathLike[str]) -> PositionMotion:
-    """Read a Kinect v2 CSV capture (FormatError naming the file and line)."""
+def read_kinect_csv(
+    path: str | PathLike[str], *, progress: Callable[[int, int], None] | None = None
+) -> PositionMotion:
+    """Read a Kinect v2 CSV capture (FormatError naming the file and line).
+
+    progress: called as `progress(done, total)` (lines of the file) about every
+    2,000 lines and once at the end; whatever it raises stops the reading."""
     text = read_text_at_most(path, MAX_BYTES)
-    return parse_kinect_csv(text, path)
+    return parse_kinect_csv(text, path, progress=progress)
 
 
-def parse_kinect_csv(text: str, path: str | PathLike[str] | None = None) -> PositionMotion:
+def parse_kinect_csv(
+    text: str,
+    path: str | PathLike[str] | None = None,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> PositionMotion:
     """A capture from the CSV text; `path` only names it in errors.
 
     Returns joint positions `(frames, 25, 3)` in metres, DASKEL's frame; `times`
     `(frames,)` in seconds from the first frame; fps from the median interval.
+    progress: as for `read_kinect_csv`.
     """
     stamps: list[int] = []
     rows: list[list[float]] = []
     states: list[list[int]] = []
-    for number, line in enumerate(text.splitlines(), start=1):
+    lines = text.splitlines()
+    for number, line in enumerate(lines, start=1):
+        if progress is not None and number % PROGRESS_LINES == 0:
+            progress(number, len(lines))
         if not line.strip():
             continue
         stamp, xyz, state = _parse_row(line, number, path)
@@ -142,6 +158,8 @@ def parse_kinect_csv(text: str, path: str | PathLike[str] | None = None) -> Posi
     positions -= np.array([root[0], floor, root[2]])
 
     fps = DEFAULT_FPS if len(times) < 2 else 1.0 / float(np.median(np.diff(times)))
+    if progress is not None:
+        progress(len(lines), len(lines))
     return PositionMotion(list(JOINT_NAMES), PARENTS.copy(), positions, fps, times)
 
 
