@@ -11,8 +11,14 @@ re-runs itself under xvfb-run when that exists.
 - edit → frame: in this process, --edits edits of the cha-cha through the
   command layer (`push_edit`: a support's symbol changed, the length kept),
   and --edits of an arm gesture's symbol, each timed by the window from the
-  edit to the viewport's next frameRendered (engine update, new motion to the viewport, paint, GPU
-  finish). Target: median at most 33 ms.
+  edit to the viewport's next frameRendered (engine update in the worker
+  thread, the result handed back, new figure to the viewport, paint, GPU
+  finish). Target: median at most 33 ms. --modes picks where the window
+  solves (comma-separated, side by side): `auto` (the default: a short score
+  like the cha-cha on the GUI thread, a long one in the worker; docs/editor.md),
+  `gui` (everything on the GUI thread: `MainWindow.solve_in_worker` False),
+  `worker` (every solve in the worker). GUI-thread stalls:
+  benchmarks/bench_gui_stall.py.
 """
 
 from __future__ import annotations
@@ -63,7 +69,7 @@ def startup_seconds(runs: int, env: dict) -> list[float]:
     return out
 
 
-def edit_latencies(edits: int, part: str) -> tuple[list[float], list[str]]:
+def edit_latencies(edits: int, part: str, mode: str = "auto") -> tuple[list[float], list[str]]:
     from PySide6.QtCore import QEventLoop, QTimer
 
     from daskel_app.ui.app import prepare_application
@@ -75,6 +81,9 @@ def edit_latencies(edits: int, part: str) -> tuple[list[float], list[str]]:
 
     w = MainWindow()
     w.settings.clear()
+    w.solve_in_worker = mode != "gui"
+    if mode == "worker":
+        w.inline_solve_movements, w.inline_solve_seconds = -1, -1.0
     w.resize(1280, 800)
     w.open_path(CHA_CHA, ask=False)
     w.show()
@@ -89,6 +98,12 @@ def edit_latencies(edits: int, part: str) -> tuple[list[float], list[str]]:
         loop.exec()
         w.viewport.frameRendered.disconnect(loop.quit)
 
+    def wait_edit_on_screen(count: int) -> None:
+        """Until the window timed edit `count` (its solve drawn), or 3 s."""
+        from benchmarks.bench_gui_stall import wait_until
+
+        wait_until(lambda: len(w.edit_latencies) >= count, 3.0)
+
     if not w.score.for_part(part):
         push_edit(w.undo_stack, w.score, [], [Movement(part, 11, 2.0, 2.0)], "bench")
     wait_frame()
@@ -99,8 +114,8 @@ def edit_latencies(edits: int, part: str) -> tuple[list[float], list[str]]:
         if new == old:
             new = Movement(old.part, codes[(i + 1) % len(codes)], old.start, old.duration)
         push_edit(w.undo_stack, w.score, [old], [new], "bench")
-        wait_frame()
-        reports.append(str(w.session.last_report))
+        wait_edit_on_screen(i + 1)
+        reports.append(str(w.session.report))
     lat = list(w.edit_latencies)
     w.undo_stack.setClean()
     w.close()
@@ -111,6 +126,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.bench_editor")
     parser.add_argument("--starts", type=int, default=5)
     parser.add_argument("--edits", type=int, default=40)
+    parser.add_argument(
+        "--modes", default="auto", help="where to solve: auto, gui, worker (comma-separated)"
+    )
     args = parser.parse_args(argv)
     if not os.environ.get("DISPLAY"):
         xvfb = shutil.which("xvfb-run")
@@ -127,16 +145,18 @@ def main(argv: list[str] | None = None) -> int:
         f"start-up to the first frame: median {statistics.median(starts):.2f} s "
         f"(min {min(starts):.2f}, max {max(starts):.2f}; {len(starts)} runs; target <= 2 s)"
     )
+    modes = [m.strip() for m in args.modes.split(",") if m.strip()]
     for part, what in (("support_left", "a support"), ("upper_arm_right", "an arm gesture")):
-        lat, reports = edit_latencies(args.edits, part)
-        ms = sorted(x * 1000 for x in lat)
-        p90 = ms[int(0.9 * (len(ms) - 1))]
-        print(
-            f"edit -> frame on screen, {what}: median {statistics.median(ms):.1f} ms, "
-            f"p90 {p90:.1f} ms, max {ms[-1]:.1f} ms ({len(ms)} edits of the cha-cha; "
-            "target median <= 33 ms)"
-        )
-        print(f"  last engine update: {reports[-1] if reports else '-'}")
+        for mode in modes:
+            lat, reports = edit_latencies(args.edits, part, mode)
+            ms = sorted(x * 1000 for x in lat)
+            p90 = ms[int(0.9 * (len(ms) - 1))]
+            print(
+                f"edit -> frame on screen, {what}, --modes {mode}: "
+                f"median {statistics.median(ms):.1f} ms, p90 {p90:.1f} ms, max {ms[-1]:.1f} ms "
+                f"({len(ms)} edits of the cha-cha; target median <= 33 ms)"
+            )
+            print(f"  last engine update: {reports[-1] if reports else '-'}")
     return 0
 
 

@@ -3,7 +3,9 @@
 Sets the OpenGL surface format (3.3 core, depth 24) and context sharing before
 the QApplication exists, installs an exception hook (a dialog, and a log in
 the user's data directory: QStandardPaths.AppDataLocation/daskel.log), shows
-the MainWindow and runs the event loop. With `screenshot` it opens `path`,
+the MainWindow (`start_editor`: first the recoveries left by a DASKEL that did
+not end normally are offered, docs/reliability.md) and runs the event loop.
+With `screenshot` it opens `path` (asking nothing, offering no recovery),
 moves to `beat`, waits for the dancer to be drawn, saves a picture of the
 whole window and exits.
 """
@@ -85,6 +87,68 @@ def install_exception_hook(parent_of_dialogs=None) -> None:
     sys.excepthook = hook
 
 
+_WINDOWS: list = []  # the editor's windows: Qt does not keep a parentless window alive
+
+
+def open_windows() -> list:
+    """The editor windows of this process that are still open."""
+    return [w for w in _WINDOWS if w.isVisible()]
+
+
+def new_window():
+    """A new editor window, shown (offset from the last one), whose document is
+    autosaved first when an unexpected exception reaches the top."""
+    from PySide6.QtCore import QPoint
+
+    from daskel_app.ui.main_window import MainWindow
+
+    window = MainWindow()
+    window.autosave.wrap_exception_hook()  # the recovery file is written first
+    others = open_windows()
+    _WINDOWS[:] = [*others, window]
+    if others:
+        window.move(others[-1].pos() + QPoint(40, 40))
+    window.show()
+    return window
+
+
+def start_editor(path: str | Path | None = None, offer_recoveries: bool = True):
+    """The editor's first window, shown. First, every recovery file left by a
+    DASKEL that did not end normally (`autosave.find_recoveries`: none of a
+    running editor) is offered in one dialog; then `path` is opened.
+
+    Who shows what: a restored copy of `path` goes to the first window, else
+    `path` does; restored documents go to the first window while it has
+    nothing else, the others to new windows (one document a window). Discarded
+    ones are deleted; with "decide at the next start" all are kept. Returns the
+    first window (all of them: `open_windows()`)."""
+    from daskel_app.ui.autosave import ask_recoveries, find_recoveries
+
+    window = new_window()
+    entries = find_recoveries(window.autosave.directory) if offer_recoveries else []
+    choices = ask_recoveries(window, entries) if entries else None
+    restore = []
+    for entry, choice in zip(entries, choices or [None] * len(entries), strict=True):
+        if choice is None:
+            entry.release()
+        elif choice:
+            restore.append(entry)
+        else:
+            entry.discard()
+    target = Path(path).resolve() if path else None
+    own = next((e for e in restore if target is not None and e.document == target), None)
+    if own is not None:
+        restore.remove(own)
+        window.restore(own)
+    elif path:
+        window.open_path(path, ask=False)
+    elif restore:
+        window.restore(restore.pop(0))
+    for entry in restore:
+        new_window().restore(entry)
+    return window
+
+
 def grab_window(window, out: str | Path) -> bool:
     """Save a picture of the whole window (the 3-D view included)."""
     return window.grab().save(str(out))
@@ -123,39 +187,37 @@ def run_editor(
         return 2
     app = prepare_application()
     from PySide6.QtCore import QEventLoop, QTimer
+    from PySide6.QtWidgets import QApplication
 
-    from daskel_app.ui.main_window import MainWindow, is_motion_file
+    from daskel_app.ui.main_window import is_motion_file
 
-    window = MainWindow()
-    install_exception_hook(lambda: window)
-    window.autosave.wrap_exception_hook()  # the recovery file is written first
-    window.show()
+    install_exception_hook(lambda: QApplication.activeWindow() or (open_windows() or [None])[0])
+    if not screenshot:
+        start_editor(path)
+        return app.exec()
+    window = start_editor(None, offer_recoveries=False)
+    window.unattended = True  # no questions: no recovery offered, nothing asked
     if path:
-        if screenshot:
-            errors: list[str] = []
-            window._error = lambda title, text, details="": errors.append(text)  # no dialogs
-            loop = QEventLoop()
-            window.documentReady.connect(loop.quit)
-            opened = window.open_path(path, ask=False)
-            if opened and is_motion_file(path):
-                QTimer.singleShot(120_000, loop.quit)
-                loop.exec()  # a motion: wait for its notation
-            if errors or not opened:
-                print(f"daskel: {errors[0] if errors else path}", file=sys.stderr)
-                return 2
-        else:
-            window.open_path(path, ask=False)
-    if screenshot:
-        window.seek(beat or 0.0)
-        wait_for_frame(window)
-        for _ in range(5):
-            app.processEvents()
-        if not grab_window(window, screenshot):
-            print(f"daskel: {screenshot}: cannot write the picture", file=sys.stderr)
+        errors: list[str] = []
+        window._error = lambda title, text, details="": errors.append(text)  # no dialogs
+        loop = QEventLoop()
+        window.documentReady.connect(loop.quit)
+        opened = window.open_path(path, ask=False)
+        if opened and is_motion_file(path):
+            QTimer.singleShot(120_000, loop.quit)
+            loop.exec()  # a motion: wait for its notation
+        if errors or not opened:
+            print(f"daskel: {errors[0] if errors else path}", file=sys.stderr)
             return 2
-        print(f"{screenshot}: {window.width()} × {window.height()} window")
-        window._unsaved_new = False
-        window.undo_stack.setClean()
-        window.close()
-        return 0
-    return app.exec()
+    window.seek(beat or 0.0)
+    wait_for_frame(window)
+    for _ in range(5):
+        app.processEvents()
+    if not grab_window(window, screenshot):
+        print(f"daskel: {screenshot}: cannot write the picture", file=sys.stderr)
+        return 2
+    print(f"{screenshot}: {window.width()} × {window.height()} window")
+    window._unsaved_new = False
+    window.undo_stack.setClean()
+    window.close()
+    return 0

@@ -5,24 +5,35 @@
   file and transport bars are toolbars. Every dock and toolbar has an
   objectName, so QSettings keeps the layout (and the geometry, and the
   recent files).
-- Live editing: every change of the undo stack (an edit, an undo, a redo)
-  updates the engine session (`LiveSession.update`, incremental, tens of ms)
-  and gives the viewport the new motion; the time from the edit to the
-  viewport's next frameRendered is shown in the status bar. When the score's
-  length changes the session must solve everything: that runs in a worker
-  thread on a copy of the score, and the result is used only if no edit came
-  after it (a stale result starts a new solve).
+- Live editing (live.py): every change of the undo stack (an edit, an undo,
+  a redo) re-solves the score. For a long score a worker does it: it gets a
+  snapshot of the score, brings the engine session's private mirror to it
+  (`LiveSession.update`, incremental) and the viewport's figure up to date,
+  and returns copies, which are shown; edits made while a solve runs are
+  solved together after it. A short score (the cha-cha) is solved on the GUI
+  thread, where it is quickest. The time from the edit to the viewport's next
+  frameRendered is shown in the status bar.
 - Time: the transport, the staff's cursor, the difference timeline and the
   viewport's frame follow each other; beat b is frame round(b · 60 / tempo · fps).
 """
 
 from __future__ import annotations
 
+import math
+import os
 import time
 from pathlib import Path
 
 from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer, Signal, Slot
-from PySide6.QtGui import QAction, QCloseEvent, QDragEnterEvent, QDropEvent, QKeySequence
+from PySide6.QtGui import (
+    QAction,
+    QCloseEvent,
+    QDragEnterEvent,
+    QDropEvent,
+    QKeySequence,
+    QResizeEvent,
+    QShowEvent,
+)
 from PySide6.QtWidgets import (
     QComboBox,
     QDialog,
@@ -41,13 +52,27 @@ from PySide6.QtWidgets import (
 
 from daskel_app.errors import DaskelError
 from daskel_app.notation.score import Score
-from daskel_app.ui.autosave import Autosaver, ask_to_restore
+from daskel_app.ui.autosave import Autosaver, Recovery, ask_recoveries
 from daskel_app.ui.jobs import Job, start_job
+from daskel_app.ui.live import (
+    INLINE_MOVEMENTS,
+    INLINE_SECONDS,
+    OPEN_STAGES,
+    LiveResult,
+    LiveSolver,
+    build_session,
+    collect_garbage,
+    freeze_long_lived,
+    is_short,
+    stage_percent,
+)
+from daskel_app.ui.lsystem_panel import LSystemPanel
 from daskel_app.ui.staff.editor import StaffEditor
 from daskel_app.ui.transport import TransportBar
 from daskel_app.ui.viewport.widget import SkeletonViewport
 
 FPS = 30.0
+SOLVING = "Solving the dance…"  # the status bar's right end while a score's first solve runs
 MAX_RECENT = 8
 NUMBER_SHEET_MARK = "DASKEL number notation sheet"
 SCORE_FILTER = "Scores (*.daskel.json *.json *.csv)"
@@ -88,20 +113,8 @@ def is_motion_file(path: str | Path) -> bool:
 
 
 def _build_session(score: Score, capture=None):
-    """The engine session for `score`: on the capture's own skeleton when it is a
-    BVH whose body parts can be mapped, else on the default dancer."""
-    from daskel_app.engine.session import LiveSession
-
-    skeleton = None
-    if capture is not None and hasattr(capture, "skeleton"):
-        from daskel_app.skeleton.dancer import map_parts
-
-        try:
-            map_parts(capture.skeleton)
-            skeleton = capture.skeleton
-        except DaskelError:
-            skeleton = None
-    return LiveSession(score, skeleton=skeleton, fps=FPS)
+    """The engine session for `score` (live.build_session), at the editor's FPS."""
+    return build_session(score, capture, FPS)
 
 
 class ExportBvhDialog(QDialog):
@@ -136,6 +149,12 @@ class MainWindow(QMainWindow):
 
     documentReady = Signal()  # a document was opened (after a motion's notation arrived)
     motionUpdated = Signal()  # the viewport was given a new motion (after an edit)
+    # where the live re-solve runs (live.py): False, on the GUI thread (benchmarks);
+    # True, in a worker unless the score is this short when opened, or its solves
+    # this quick
+    solve_in_worker = True
+    inline_solve_movements = INLINE_MOVEMENTS
+    inline_solve_seconds = INLINE_SECONDS
 
     def __init__(self, settings: QSettings | None = None) -> None:
         super().__init__()
@@ -144,12 +163,17 @@ class MainWindow(QMainWindow):
         self.path: Path | None = None
         self.capture = None  # the opened motion capture, for the comparison
         self._unsaved_new = False  # a notated capture: modified until saved
-        self._revision = 0
-        self._solved_length = 0.0
-        self._solve_job: Job | None = None
-        self._edit_started: float | None = None
+        self.live: LiveSolver | None = None  # the live re-solve of the document's score
+        self.shown: LiveResult | None = None  # the solve the viewport shows
+        self._edit_started: float | None = None  # the first edit not yet on screen
+        self._frame_due = False  # the solve of every edit so far was given to the viewport
+        self._compare_job: Job | None = None
+        self._compare_again = False
         self.edit_latencies: list[float] = []  # seconds, edit → frameRendered
         self.last_error = ""
+        self.unattended = False  # no questions (--screenshot): no recovery offers, copies
+        self.copy_of: Path | None = None  # a copy of a document open in another DASKEL
+        self.capture_path: Path | None = None  # the file self.capture was read from
         self.setAcceptDrops(True)
         self.resize(1280, 800)
 
@@ -174,6 +198,12 @@ class MainWindow(QMainWindow):
         )
         self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.compare_dock)
         self.compare_dock.hide()
+        self.lsystem_dock = LSystemPanel(self)  # the pose at the cursor as an L-system
+        self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.lsystem_dock)
+        self.splitDockWidget(self.viewport_dock, self.lsystem_dock, Qt.Orientation.Vertical)
+        # shown from the View menu: by default the dancer has the whole side
+        # (a layout the user saved with the panel shown brings it back)
+        self.lsystem_dock.hide()
         self.timeline = None  # DifferenceTimeline, made when a capture is opened
         self._compare_timer = QTimer(self)
         self._compare_timer.setSingleShot(True)
@@ -200,11 +230,21 @@ class MainWindow(QMainWindow):
         self.transport.positionChanged.connect(lambda beat: self.seek(beat, source="transport"))
         self.viewport.frameRendered.connect(self._frame_rendered)
 
-        self.session = None
         self._set_document(self.score, None)
         self.resizeDocks([self.viewport_dock], [470], Qt.Orientation.Horizontal)
+        self.resizeDocks(
+            [self.viewport_dock, self.lsystem_dock], [500, 250], Qt.Orientation.Vertical
+        )
+        # the staff gets the width its columns need, the dancer the rest (fit_staff_width)
+        self._fit_timer = QTimer(self)
+        self._fit_timer.setSingleShot(True)
+        self._fit_timer.timeout.connect(self.fit_staff_width)
+        self.viewport_dock.dockLocationChanged.connect(self._fit_timer.start)
+        self.viewport_dock.topLevelChanged.connect(self._fit_timer.start)
+        # a staff that fits starts at the view's left edge (centred, Qt's computation of
+        # the indent can be off by half a scroll bar and cut the right margin)
+        self.editor.view.setAlignment(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignVCenter)
         self._restore_settings()
-        QTimer.singleShot(0, lambda: self.path is None and self._offer_recovery(None))
 
     # -- actions and menus -------------------------------------------------------
 
@@ -265,6 +305,7 @@ class MainWindow(QMainWindow):
         view.addSeparator()
         view.addAction(self.viewport_dock.toggleViewAction())
         view.addAction(self.compare_dock.toggleViewAction())
+        view.addAction(self.lsystem_dock.toggleViewAction())
 
         self.file_bar = QToolBar("File", self)
         self.file_bar.setObjectName("fileToolBar")
@@ -285,28 +326,64 @@ class MainWindow(QMainWindow):
     def modified(self) -> bool:
         return self._unsaved_new or not self.undo_stack.isClean()
 
-    def _set_document(self, score: Score, path: Path | None, capture=None, session=None) -> None:
-        """Show `score` (from `path`, or a notated `capture`) as the document."""
-        if self._solve_job is not None:
-            self._solve_job.cancel()
-            self._solve_job = None
-        if self.session is not None:
-            self.session.close()
+    def _set_document(
+        self,
+        score: Score,
+        path: Path | None,
+        capture=None,
+        session=None,
+        *,
+        capture_path: Path | None = None,
+        recovered: Recovery | None = None,
+        prepared=None,
+    ) -> None:
+        """Show `score` (from `path`, or a notated `capture` read from `capture_path`,
+        or `recovered` after a crash: modified until saved) as the document. The
+        previous document was saved or discarded: its recovery file goes.
+        `session`: a LiveSession solved for a score equal to `score` elsewhere;
+        `prepared`: a LiveState and its first result (live.solve_prepared), made
+        in a worker; else the score is solved now (live.LiveSolver)."""
+        self.autosave.attach(path, capture_path, adopt=recovered)
+        self.copy_of = None
+        self.capture_path = Path(capture_path) if capture_path is not None else None
+        if self.live is not None:
+            self.live.close()  # a solve still running is dropped
+            self.live = None
         self.transport.pause()
         self.score = score
         self.path = path
         self.capture = capture
-        self._unsaved_new = capture is not None
+        self._unsaved_new = capture is not None or recovered is not None
         self.undo_stack.clear()
         self.undo_stack.setClean()
         self.editor.set_score(score)
+        self.lsystem_dock.set_score(score)
         bar = self.editor.view.horizontalScrollBar()
         bar.setValue(bar.minimum())  # the staff's left margin: measure numbers, cursor handle
-        self.session = session if session is not None else _build_session(score, capture)
-        self._solved_length = score.length_beats
-        self._revision += 1
-        self._show_motion()
+        self.shown = None
+        self._edit_started, self._frame_due = None, False
+        self.viewport.set_motion(None)  # until the new score's dancer is solved
+        self.viewport.set_footsteps([])
         self._setup_comparison()
+        self.transport.set_timing(
+            score.tempo_bpm, score.beats_per_measure, max(score.length_beats, 1.0)
+        )
+        collect_garbage(not is_short(score, FPS))  # not later, in the middle of editing
+        self.live = LiveSolver(
+            score,
+            self._show_motion,
+            self._live_failed,
+            capture=capture,
+            fps=FPS,
+            # unattended (--screenshot): no one to keep waiting, the picture needs the dancer
+            in_worker=self.solve_in_worker and not self.unattended,
+            inline_movements=self.inline_solve_movements,
+            inline_seconds=self.inline_solve_seconds,
+            prepared=prepared,
+            session=session,
+        )
+        if self.shown is None:  # a long score: its dancer comes from the worker
+            self.latency_label.setText(SOLVING)
         self.seek(0.0)
         self._update_title()
 
@@ -316,26 +393,85 @@ class MainWindow(QMainWindow):
         else:  # undone back to the saved state
             self.autosave.document_saved(self.path, self.path)
 
-    def _offer_recovery(self, path: Path | None) -> bool:
-        """After a crash: offer the recovery file of `path` (docs/reliability.md)."""
-        recovery = self.autosave.pending(path)
-        if recovery is None or self.modified:
+    def _offer_recovery(self) -> bool:
+        """The document just opened has a recovery file that a DASKEL which did not
+        end normally left (docs/reliability.md): Restore or Discard it."""
+        entry = None if self.unattended else self.autosave.orphan()
+        if entry is None:
             return False
-        if not ask_to_restore(self, path, recovery):
-            self.autosave.discard(path, current=False)
+        choices = ask_recoveries(self, [entry], later=False)
+        if not (choices and choices[0]):
+            entry.discard()
             return False
+        return self.restore(entry)
+
+    def restore(self, entry: Recovery) -> bool:
+        """Show a recovered score (modified, with its document's path, or untitled);
+        a notated capture gets its comparison back when the capture is still there
+        (read in a worker; documentReady follows). False if it cannot be read."""
         try:
-            score = self.autosave.load_recovery(recovery)
-        except DaskelError as e:
-            self._error("Cannot restore the recovered copy", str(e))
+            score = entry.load()
+        except (DaskelError, OSError) as e:
+            entry.release()
+            self._error("Cannot restore the recovered copy", f"{entry.file}: {e}")
             return False
-        self._set_document(score, path)
-        self._unsaved_new = True  # modified until saved
-        self._update_title()
+        capture = entry.capture
+        if capture is None or not capture.is_file():
+            self._set_document(score, entry.document, recovered=entry)
+            if capture is not None:
+                self.statusBar().showMessage(
+                    f"Restored {entry.name}; the capture {capture} is gone: no comparison", 10000
+                )
+            self.documentReady.emit()
+            return True
+
+        def work():
+            from daskel_app import api
+            from daskel_app.ui.live import solve_prepared
+
+            motion = api.load_motion(capture)
+            return motion, solve_prepared(score, motion, fps=FPS)  # not shown yet: ours
+
+        def done(result) -> None:
+            motion, prepared = result
+            self._set_document(
+                score,
+                entry.document,
+                capture=motion,
+                prepared=prepared,
+                capture_path=capture,
+                recovered=entry,
+            )
+            self.documentReady.emit()
+
+        def failed(error) -> None:
+            self._set_document(score, entry.document, recovered=entry)
+            self.statusBar().showMessage(
+                f"Restored {entry.name}; the capture {capture} cannot be read: {error}", 10000
+            )
+            self.documentReady.emit()
+
+        self._restore_job = start_job(work, done, failed)
         return True
+
+    def _ask_open_copy(self, path: Path, pid: int) -> bool:
+        """`path` is open in another DASKEL: open a copy (True) or cancel."""
+        where = "another window of this DASKEL" if pid == os.getpid() else "another DASKEL"
+        answer = QMessageBox.question(
+            self,
+            "DASKEL: already open",
+            f"“{path.name}” is already open in {where} (pid {pid}).\n\n"
+            "Open a copy? Saving the copy asks for a new name, so the file stays "
+            "that editor's.",
+            QMessageBox.StandardButton.Open | QMessageBox.StandardButton.Cancel,
+            QMessageBox.StandardButton.Cancel,
+        )
+        return answer == QMessageBox.StandardButton.Open
 
     def _update_title(self, *_: object) -> None:
         name = self.path.name if self.path else (self.score.title or "Untitled")
+        if self.copy_of is not None:
+            name = f"{self.copy_of.name} (copy)"
         self.setWindowTitle(f"{name}[*] — DASKEL")
         self.setWindowModified(self.modified)
 
@@ -373,38 +509,52 @@ class MainWindow(QMainWindow):
         except OSError as e:
             self._error("Cannot open the file", f"{path}: {e.strerror or e}")
             return False
+        holder = self.autosave.holder(path)
+        if holder is not None:  # open in another DASKEL: its file, its recovery
+            if not (self.unattended or self._ask_open_copy(path, holder)):
+                return False
+            self._set_document(score, None)
+            self.copy_of = path
+            self._update_title()
+            self.statusBar().showMessage(f"Opened a copy of {path}", 6000)
+            self.documentReady.emit()
+            return True
         self._set_document(score, path)
-        self._offer_recovery(path)
+        self._offer_recovery()
         self._add_recent(path)
         self.statusBar().showMessage(f"Opened {path}", 4000)
         self.documentReady.emit()
         return True
 
     def _open_motion(self, path: Path) -> None:
-        def work():
-            from daskel_app import api
+        """Read, notate (Skel2Laban) and solve a capture in a worker, behind a
+        progress dialog whose Cancel stops the work (live.open_capture); the
+        current document stays until the capture is ready."""
+        from daskel_app.ui.live import open_capture
 
-            motion = api.load_motion(path)
-            try:
-                score = api.motion_to_score(motion)
-            except DaskelError as e:
-                raise e.located(path=path) from None
-            if not score.title or score.title == "Untitled":
-                score.title = path.stem
-            session = _build_session(score, motion)
-            session.close()  # rebound to the score on the GUI thread
-            return motion, score, session
-
-        progress = QProgressDialog(f"Notating {path.name} (Skel2Laban)…", "Cancel", 0, 0, self)
+        progress = QProgressDialog(
+            OPEN_STAGES["reading"][0].format(name=path.name), "Cancel", 0, 100, self
+        )
         progress.setWindowTitle("Open motion capture")
         progress.setWindowModality(Qt.WindowModality.WindowModal)
         progress.setMinimumDuration(300)
+        progress.setValue(0)
 
-        def done(result) -> None:
+        def advanced(stage: str, fraction: float) -> None:
+            label = OPEN_STAGES.get(stage, (stage, 0))[0].format(name=path.name)
+            if progress.labelText() != label:
+                progress.setLabelText(label)
+            progress.setValue(min(stage_percent(stage, fraction), 99))
+
+        def done(opened) -> None:
             progress.reset()
-            motion, score, session = result
-            session.rebind(score)
-            self._set_document(score, None, capture=motion, session=session)
+            score = opened.score
+            self._set_document(
+                score, None, capture=opened.motion, prepared=opened.prepared, capture_path=path
+            )
+            if self.timeline is not None:
+                self.timeline.set_difference(*opened.difference)
+                self._compare_timer.stop()  # computed with the notation: nothing to redo
             self._add_recent(path)
             self.statusBar().showMessage(
                 f"Notated {path.name}: {len(score)} movements, {score.length_beats:g} beats "
@@ -412,6 +562,10 @@ class MainWindow(QMainWindow):
                 8000,
             )
             self.documentReady.emit()
+
+        def stopped() -> None:
+            progress.reset()
+            self.statusBar().showMessage(f"Opening {path.name} was cancelled", 5000)
 
         def failed(error) -> None:
             progress.reset()
@@ -426,7 +580,14 @@ class MainWindow(QMainWindow):
                     getattr(error, "__traceback_text__", ""),
                 )
 
-        job = start_job(work, done, failed)
+        job = start_job(
+            lambda control: open_capture(path, control),
+            done,
+            failed,
+            cancellable=True,
+            on_progress=advanced,
+            on_stopped=stopped,
+        )
         progress.canceled.connect(job.cancel)
         self._motion_job = job
         self._motion_progress = progress
@@ -469,6 +630,13 @@ class MainWindow(QMainWindow):
         """Write the score to `path` (format by extension, atomically)."""
         from daskel_app.notation.formats import save_score
 
+        holder = self.autosave.holder(Path(path))
+        if holder is not None:
+            self._error(
+                "Cannot save the score",
+                f"{path} is open in another DASKEL (pid {holder}); save under another name.",
+            )
+            return False
         try:
             save_score(self.score, path)
         except DaskelError as e:
@@ -481,6 +649,7 @@ class MainWindow(QMainWindow):
         self._unsaved_new = False
         self.undo_stack.setClean()
         self.autosave.document_saved(old, self.path)
+        self.copy_of = None
         self._add_recent(self.path)
         self._update_title()
         self.statusBar().showMessage(f"Saved {path}", 4000)
@@ -584,83 +753,85 @@ class MainWindow(QMainWindow):
         self.settings.setValue("recentFiles", [name, *files][:MAX_RECENT])
         self._rebuild_recent_menu()
 
+    def open_recent(self, name: str) -> bool:
+        """Open a recent file; one that no longer exists gets an error and leaves the list."""
+        if not Path(name).exists():
+            self.settings.setValue("recentFiles", [f for f in self.recent_files() if f != name])
+            self._rebuild_recent_menu()
+            self._error(
+                "Cannot open the recent file",
+                f"{name}: the file no longer exists; it was removed from the recent files",
+            )
+            return False
+        return self.open_path(name)
+
     def _rebuild_recent_menu(self) -> None:
         self.recent_menu.clear()
         files = self.recent_files()
         for i, name in enumerate(files):
             action = self.recent_menu.addAction(f"&{i + 1} {Path(name).name}")
             action.setToolTip(name)
-            action.triggered.connect(lambda _=False, n=name: self.open_path(n))
+            # after the menu's signal returns: opening rebuilds the menu, deleting this action
+            action.triggered.connect(
+                lambda _=False, n=name: QTimer.singleShot(0, lambda: self.open_recent(n))
+            )
         self.recent_menu.setEnabled(bool(files))
 
     # -- live editing ---------------------------------------------------------------
 
+    @property
+    def session(self) -> LiveResult | None:
+        """What the engine session solved last, as the GUI thread holds it (copies:
+        `.motion`, `.steps`, `.report`); None until the document's first solve."""
+        return self.shown
+
     @Slot(int)
     def _score_edited(self, *_: object) -> None:
-        if self.session is None:
+        if self.live is None:
             return
-        self._edit_started = time.perf_counter()
-        self._revision += 1
-        length = self.score.length_beats
-        if self._solve_job is not None or abs(length - self._solved_length) > 1e-12:
-            self._solve_in_background()
-        else:
-            self.session.update()
-            self._show_motion()
+        if self._edit_started is None:
+            self._edit_started = time.perf_counter()
+        self._frame_due = False
+        self.live.edited()  # solved in the worker; _show_motion gets the result
         self._update_title()
 
-    def _solve_in_background(self) -> None:
-        """A full solve on a copy of the score; applied if nothing changed meanwhile."""
-        if self._solve_job is not None and not self._solve_job.finished:
-            return  # its result will be stale: a new solve starts when it arrives
-        revision, copy = self._revision, self.score.copy()
-        capture = self.capture
-        self.statusBar().showMessage("Solving the whole score…")
-
-        def work():
-            session = _build_session(copy, capture)
-            session.close()
-            return session
-
-        def done(session) -> None:
-            self._solve_job = None
-            if revision != self._revision:
-                self._solve_in_background()  # edits came meanwhile: solve again
-                return
-            self.session.close()
-            session.rebind(self.score)
-            self.session = session
-            self._solved_length = self.score.length_beats
-            self.statusBar().clearMessage()
-            self._show_motion()
-
-        def failed(error) -> None:
-            self._solve_job = None
-            self._error("Cannot animate the score", f"{type(error).__name__}: {error}")
-
-        self._solve_job = start_job(work, done, failed)
-
-    def _show_motion(self) -> None:
-        motion = self.session.motion
-        self.viewport.set_motion(motion)
-        self.viewport.set_footsteps(self.session.plan.steps)
+    def _show_motion(self, result: LiveResult) -> None:
+        """Give the viewport a solve's result (copies, ready to draw: no work here)."""
+        self.shown = result
+        self.viewport.set_motion(result.figure)
+        self.viewport.set_footsteps(result.steps)
+        if result.ghost is not None and self.capture is not None:
+            self.viewport.set_ghost_motion(result.ghost)
+            self.viewport_ghost_frames = result.motion.frame_count
         self.viewport.set_frame(self.frame_of(self.transport.beat))
         self.transport.set_timing(
             self.score.tempo_bpm, self.score.beats_per_measure, max(self.score.length_beats, 1.0)
         )
+        live = self.live
+        if result.revision == 0 and not is_short(self.score, FPS):
+            freeze_long_lived()  # a long document: no ~70 ms garbage collections later
+        if live is None or result.revision >= live.revision:  # every edit is in it
+            self._frame_due = self._edit_started is not None
+            if self.latency_label.text() == SOLVING:
+                self.latency_label.setText("")
         if self.capture is not None:
-            if self.viewport_ghost_frames != motion.frame_count:
-                self._update_ghost()
             self._compare_timer.start()
         self.motionUpdated.emit()
 
+    def _live_failed(self, error: BaseException) -> None:
+        self._error(
+            "Cannot animate the score",
+            f"{type(error).__name__}: {error}",
+            getattr(error, "__traceback_text__", ""),
+        )
+
     def _frame_rendered(self, _seconds: float) -> None:
-        if self._edit_started is None:
+        if self._edit_started is None or not self._frame_due:
             return
         latency = time.perf_counter() - self._edit_started
-        self._edit_started = None
+        self._edit_started, self._frame_due = None, False
         self.edit_latencies.append(latency)
-        report = self.session.last_report
+        report = self.shown.report
         how = "full solve" if report.full else f"{report.frames_posed} frames posed"
         self.latency_label.setText(f"edit → pose on screen: {latency * 1000:.0f} ms ({how})")
 
@@ -669,9 +840,10 @@ class MainWindow(QMainWindow):
     viewport_ghost_frames = -1
 
     def _setup_comparison(self) -> None:
+        """The ghost and the difference timeline for a capture (filled by the solves)."""
+        self.viewport.set_ghost_motion(None)
+        self.viewport_ghost_frames = -1
         if self.capture is None:
-            self.viewport.set_ghost_motion(None)
-            self.viewport_ghost_frames = -1
             self.compare_dock.hide()
             return
         if self.timeline is None:
@@ -681,25 +853,38 @@ class MainWindow(QMainWindow):
             self.timeline.beatChosen.connect(lambda beat: self.seek(beat, source="timeline"))
             self.compare_dock.setWidget(self.timeline)
         self.compare_dock.show()
-        self._update_ghost()
-        self._update_comparison()
-
-    def _update_ghost(self) -> None:
-        from daskel_app.ui.compare import ghost_of
-
-        motion = self.session.motion
-        self.viewport.set_ghost_motion(ghost_of(self.capture, motion))
-        self.viewport_ghost_frames = motion.frame_count
 
     def _update_comparison(self) -> None:
-        if self.capture is None or self.timeline is None:
+        """The per-beat difference of the capture and the shown motion, computed in a
+        worker (one at a time) and drawn if that motion is still the one shown."""
+        if self.capture is None or self.timeline is None or self.shown is None:
             return
-        from daskel_app.ui.compare import capture_difference
+        if self._compare_job is not None:
+            self._compare_again = True
+            return
+        capture, shown, tempo = self.capture, self.shown, self.score.tempo_bpm
 
-        beats, values, unit = capture_difference(
-            self.capture, self.session.motion, self.score.tempo_bpm
-        )
-        self.timeline.set_difference(beats, values, unit)
+        def work():
+            from daskel_app.ui.compare import capture_difference
+
+            return capture_difference(capture, shown.motion, tempo)
+
+        def finished() -> None:
+            self._compare_job = None
+            if self._compare_again:
+                self._compare_again = False
+                self._compare_timer.start()
+
+        def done(difference) -> None:
+            finished()
+            if self.shown is shown and self.capture is capture and self.timeline is not None:
+                self.timeline.set_difference(*difference)
+
+        def failed(error) -> None:
+            finished()
+            self.statusBar().showMessage(f"Cannot compare: {type(error).__name__}: {error}", 8000)
+
+        self._compare_job = start_job(work, done, failed)
 
     # -- time ------------------------------------------------------------------------
 
@@ -717,6 +902,7 @@ class MainWindow(QMainWindow):
         if self.timeline is not None and source != "timeline":
             self.timeline.set_cursor(beat)
         self.viewport.set_frame(self.frame_of(beat))
+        self.lsystem_dock.set_beat(beat)
 
     def _loop_range(self) -> tuple[float, float]:
         selected = self.editor.view.selected_movements()
@@ -736,6 +922,36 @@ class MainWindow(QMainWindow):
         if self.capture is None:
             self.compare_dock.hide()
 
+    def fit_staff_width(self) -> None:
+        """Give the staff view the width its columns need at its zoom (all of them
+        shown, no blank paper beside), taking it from or giving it to the docked
+        viewport beside it; the viewport gives up width only down to its minimum.
+        Runs when the window is shown or resized (and the viewport docked again):
+        until then a dragged dock separator stays where it was put."""
+        dock = self.viewport_dock
+        sides = (Qt.DockWidgetArea.LeftDockWidgetArea, Qt.DockWidgetArea.RightDockWidgetArea)
+        if not dock.isVisible() or dock.isFloating() or self.dockWidgetArea(dock) not in sides:
+            return
+        view = self.editor.view
+        needed = (
+            math.ceil(view.sceneRect().width() * view.zoom)
+            + 2 * view.frameWidth()
+            + view.verticalScrollBar().sizeHint().width()
+        )
+        extra = needed - view.width()
+        if extra:
+            self.resizeDocks([dock], [max(dock.width() - extra, 1)], Qt.Orientation.Horizontal)
+            self.layout().activate()  # now, not at the next event loop pass
+
+    def showEvent(self, event: QShowEvent) -> None:
+        super().showEvent(event)
+        self.fit_staff_width()
+
+    def resizeEvent(self, event: QResizeEvent) -> None:
+        super().resizeEvent(event)
+        if event.size().width() != event.oldSize().width():
+            self.fit_staff_width()
+
     def save_settings(self) -> None:
         self.settings.setValue("geometry", self.saveGeometry())
         self.settings.setValue("windowState", self.saveState())
@@ -747,10 +963,9 @@ class MainWindow(QMainWindow):
             return
         self.transport.pause()
         self.save_settings()
-        self.autosave.stop()
-        self.autosave.discard()  # saved or discarded: nothing to recover
-        if self.session is not None:
-            self.session.close()
+        self.autosave.close()  # saved or discarded: nothing to recover; the lock goes
+        if self.live is not None:
+            self.live.close()
         event.accept()
 
     def dragEnterEvent(self, event: QDragEnterEvent) -> None:

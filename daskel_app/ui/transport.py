@@ -1,8 +1,10 @@
 """TransportBar: play/pause (Space), stop, loop, speed, metronome and the timeline slider.
 
 Times are beats (float) from the start of the score. Playback runs on a
-QTimer at about 60 Hz and reads a monotonic clock (QElapsedTimer), so the
-beat shown depends on the time elapsed, not on how many ticks arrived.
+QTimer at about 60 Hz and reads a monotonic clock (`TransportBar.clock`,
+seconds; a QElapsedTimer unless replaced, e.g. by a test's fake clock), so
+the beat shown depends on the time elapsed, not on how many ticks arrived.
+`tick()` is what the timer calls: it reads the clock and moves the time.
 
 The metronome: PySide6-Essentials has no QtMultimedia (no QSoundEffect), so
 a click is `QApplication.beep()` (the platform's bell; silent on many
@@ -62,12 +64,21 @@ class TransportBar(QToolBar):
         self._bpm = 120.0
         self._beats_per_measure = 4
         self._origin_beat = 0.0
-        self._clock = QElapsedTimer()
+        self._origin_time = 0.0
+        self._elapsed = QElapsedTimer()
+        self._elapsed.start()
+        #: Seconds on a monotonic clock; replace it to drive playback by hand.
+        self.clock: Callable[[], float] = lambda: self._elapsed.nsecsElapsed() * 1e-9
         self._timer = QTimer(self)
         self._timer.setTimerType(Qt.TimerType.PreciseTimer)
         self._timer.setInterval(TICK_MS)
-        self._timer.timeout.connect(self._tick)
+        self._timer.timeout.connect(self.tick)
         self._last_click: int | None = None
+        # the flash of a click ends on a timer of the bar's own, which dies with it
+        self._flash_timer = QTimer(self)
+        self._flash_timer.setSingleShot(True)
+        self._flash_timer.setInterval(_FLASH_MS)
+        self._flash_timer.timeout.connect(self._end_flash)
         self.loop_range: Callable[[], tuple[float, float]] = lambda: (0.0, self._length)
 
         style = self.style()
@@ -195,7 +206,6 @@ class TransportBar(QToolBar):
             a, b = self._range()
             if self._beat >= b - 1e-9 or (self.loop_action.isChecked() and self._beat < a):
                 self._move(a)
-            self._last_click = None
             self._restart_clock()
             self._timer.start()
             self.play_action.setIcon(style.standardIcon(QStyle.StandardPixmap.SP_MediaPause))
@@ -214,24 +224,37 @@ class TransportBar(QToolBar):
                 return a, b
         return 0.0, self._length
 
-    def _restart_clock(self) -> None:
+    def _restart_clock(self, seek: bool = True) -> None:
+        """Playback goes on from the current beat, now; after a seek (not a change
+        of speed) the metronome counts from there."""
         self._origin_beat = self._beat
-        self._clock.start()
+        self._origin_time = self.clock()
+        if seek:
+            self._count_clicks_from(self._beat)
+
+    def _count_clicks_from(self, beat: float) -> None:
+        """The metronome clicks on the next whole beat reached from `beat` (at once
+        when `beat` is whole)."""
+        self._last_click = math.ceil(beat - 1e-9) - 1
 
     def _speed_changed(self, _index: int) -> None:
         if self.playing:
-            self._restart_clock()
+            self._restart_clock(seek=False)
 
-    def _tick(self) -> None:
-        seconds = self._clock.nsecsElapsed() * 1e-9
-        beat = self._origin_beat + seconds * self.speed * self._bpm / 60.0
+    @Slot()
+    def tick(self) -> None:
+        """Move the time to where the clock says playback is (the timer calls this)."""
+        if not self.playing:
+            return
+        now = self.clock()
+        beat = self._origin_beat + (now - self._origin_time) * self.speed * self._bpm / 60.0
         a, b = self._range()
         if beat >= b:
             if self.loop_action.isChecked() and b > a:
                 beat = a + (beat - b) % (b - a)
                 self._origin_beat = beat
-                self._clock.start()
-                self._last_click = None
+                self._origin_time = now
+                self._count_clicks_from(a)
             else:
                 self._move(b)
                 self.pause()
@@ -241,7 +264,7 @@ class TransportBar(QToolBar):
 
     def _metronome(self, beat: float) -> None:
         whole = int(math.floor(beat + 1e-9))
-        if whole == self._last_click:
+        if self._last_click is not None and whole <= self._last_click:
             return
         self._last_click = whole
         if not self.metronome_action.isChecked():
@@ -253,7 +276,10 @@ class TransportBar(QToolBar):
         self.position_label.setStyleSheet(
             self._label_style + f"QLabel {{ background: {colour}; border-radius: 3px; }}"
         )
-        QTimer.singleShot(_FLASH_MS, lambda: self.position_label.setStyleSheet(self._label_style))
+        self._flash_timer.start()
+
+    def _end_flash(self) -> None:
+        self.position_label.setStyleSheet(self._label_style)
 
     def _move(self, beat: float) -> None:
         if self.playing:
