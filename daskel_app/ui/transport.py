@@ -6,10 +6,10 @@ seconds; a QElapsedTimer unless replaced, e.g. by a test's fake clock), so
 the beat shown depends on the time elapsed, not on how many ticks arrived.
 `tick()` is what the timer calls: it reads the clock and moves the time.
 
-The metronome: PySide6-Essentials has no QtMultimedia (no QSoundEffect), so
-a click is `QApplication.beep()` (the platform's bell; silent on many
-desktops and under Xvfb) together with a visual flash of the measure:beat
-display, stronger on the first beat of a measure.
+The metronome: a click sound (`ui/click.py`: QtMultimedia's QSoundEffect,
+higher on the first beat of a measure; the platform's bell where there is no
+audio output) together with a visual flash of the measure:beat display,
+stronger on the first beat of a measure.
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ from collections.abc import Callable
 from PySide6.QtCore import QElapsedTimer, Qt, QTimer, Signal, Slot
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (
-    QApplication,
     QComboBox,
     QLabel,
     QSlider,
@@ -28,6 +27,8 @@ from PySide6.QtWidgets import (
     QToolBar,
     QWidget,
 )
+
+from daskel_app.ui.click import Click
 
 #: Playback speeds offered, as factors of the score's tempo.
 SPEEDS = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0)
@@ -74,6 +75,7 @@ class TransportBar(QToolBar):
         self._timer.setInterval(TICK_MS)
         self._timer.timeout.connect(self.tick)
         self._last_click: int | None = None
+        self.click = Click(self)
         # the flash of a click ends on a timer of the bar's own, which dies with it
         self._flash_timer = QTimer(self)
         self._flash_timer.setSingleShot(True)
@@ -270,8 +272,8 @@ class TransportBar(QToolBar):
         if not self.metronome_action.isChecked():
             return
         self.beatClicked.emit(whole)
-        QApplication.beep()
         downbeat = whole % self._beats_per_measure == 0
+        self.click.play(accent=downbeat)
         colour = "#e8a33a" if downbeat else "#7fb2e5"
         self.position_label.setStyleSheet(
             self._label_style + f"QLabel {{ background: {colour}; border-radius: 3px; }}"
