@@ -17,7 +17,12 @@ only what the edit touches (DESIGN.md, "Layers").
   from the first changed support and stopping where the planner's state is the
   old one moved along the floor (footsteps._Replay), and where the new plan is
   the old one moved by a constant translation (a changed step shifts every
-  later step), the later frames are translated, not re-solved.
+  later step), the later frames are translated, not re-solved. The centre-of-
+  mass path optimises again only the blocks whose inputs are not the last
+  ones moved (com_path.py). A support edit that keeps the support's start
+  changes no gesture track (a leg gesture ends where that leg's next support
+  starts): no keyframe is solved, and the frames it poses again get only
+  their pelvis and legs.
 
 The result equals a full solve of the edited score (tests check this on random
 edit sequences). Listening to the Score is all it takes: edit the Score, then
@@ -42,6 +47,7 @@ from daskel_app.engine.laban2skel.solve import (
     PART_GROUPS,
     TAIL_BEATS,
     Keyframes,
+    _between,
     finish_legs,
     frame_beats,
     group_joints,
@@ -107,6 +113,14 @@ class LiveSession:
             lower |= {leg.root, leg.middle, leg.end} | ({leg.toe} if leg.toe is not None else set())
         # the joints whose rotations come from the keyframes alone
         self._upper_joints = [j for j in range(skeleton.joint_count) if j not in lower]
+        # the joints the legs are posed from (support_legs, finish_legs) and those
+        # they write
+        legs = self.rig.legs.values()
+        self._leg_outputs = sorted(lower)
+        between = {j for leg in legs for j in _between(self.rig, self.rig.hips, leg.root)}
+        self._leg_inputs = sorted(
+            {j for leg in legs for j in (leg.root, leg.middle, leg.end)} | between
+        )
         self._solve_all()
         score.add_listener(self._on_change)
 
@@ -200,7 +214,7 @@ class LiveSession:
             return self._motion
         parts = set().union(*(c.parts for c in changes))
         lo, hi = math.inf, -math.inf
-        touched = sorted(set().union(*(dependent_parts(p) for p in parts)))
+        touched = sorted(set().union(*(dependent_parts(p) for p in _track_parts(changes))))
         groups = set().union(*(PART_GROUPS[name] for name in touched))
         for name in touched:
             old_dir, old_twist = self._rebuild_track(name)
@@ -215,7 +229,11 @@ class LiveSession:
                 _track_rows(new_twist),
             )
             lo, hi = min(lo, a, c), max(hi, b, d)
-        solved = self._update_keyframes(lo, hi, groups)
+        if lo <= hi:
+            solved = self._update_keyframes(lo, hi, groups)
+        else:  # no track changed: neither did a keyframe
+            solved = 0
+            self._old_key_beats = self._keys.beats
         frame_lo, frame_hi = self._frames_between_keys(lo, hi)
         translated = 0
         supports = any(p.startswith("support_") for p in parts)
@@ -257,10 +275,15 @@ class LiveSession:
             else:
                 frame_hi = self._beats.size - 1
         n = 0
+        # no keyframe changed: the frames keep their gesture joints, and only the
+        # pelvis and the legs (which follow the plan) are posed again
+        legs_only = lo > hi and not self.smooth
         if frame_lo <= frame_hi:
             sel = slice(frame_lo, frame_hi + 1)
             beats = self._beats[sel]
-            local = interpolate_keyframes(self._keys, beats, self.smooth)
+            local = interpolate_keyframes(
+                self._keys, beats, self.smooth, self._leg_inputs if legs_only else None
+            )
             legs = None
             if not supports and self._fixed_legs:
                 # the plan is the same; so are the legs on the floor, unless a leg
@@ -274,7 +297,10 @@ class LiveSession:
                 )
                 self._legs.put(sel, legs)
             finish_legs(self.rig, legs, local)
-            self._motion.rotations[sel] = local
+            if legs_only:
+                self._motion.rotations[sel, self._leg_outputs] = local[:, self._leg_outputs]
+            else:
+                self._motion.rotations[sel] = local
             self._motion.root_positions[sel] = legs.root
             n = frame_hi - frame_lo + 1
         self.last_report = UpdateReport(n, solved, translated, False)
@@ -512,6 +538,20 @@ def _same_segment(a: tuple, b: tuple) -> bool:
     return True
 
 
+def _track_parts(changes: list[ScoreChange]) -> set[str]:
+    """The parts whose changes can change gesture tracks: a support's changes
+    can (a leg gesture ends where that leg's next support starts) unless the
+    support keeps its start (a new code or duration)."""
+    out = set()
+    for c in changes:
+        a, b = c.removed, c.added
+        same_start = a is not None and b is not None and a.part == b.part and a.start == b.start
+        for p in c.parts:
+            if not (p.startswith("support_") and same_start):
+                out.add(p)
+    return out
+
+
 def _open_leg_gesture(score: Score, change: ScoreChange) -> float:
     """For a support change, the start of the leg gesture of that side still
     lifting the leg when the changed support starts (else +inf)."""
@@ -520,17 +560,18 @@ def _open_leg_gesture(score: Score, change: ScoreChange) -> float:
         if m is None or not m.part.startswith("support_"):
             continue
         side = m.part.rsplit("_", 1)[1]
-        for g in score.for_part(f"leg_{side}") + score.for_part(f"lower_leg_{side}"):
-            if g.start <= m.start:
-                out = min(out, g.start) if g.end >= m.start - 1e-9 else out
+        gestures = score.for_part(f"leg_{side}") + score.for_part(f"lower_leg_{side}")
+        if not gestures:
+            continue
+        starts = np.array([g.start for g in gestures])
+        ends = np.array([g.end for g in gestures])
+        lifting = (starts <= m.start) & (ends >= m.start - 1e-9)
+        if np.any(lifting):
+            out = min(out, float(starts[lifting].min()))
         # gestures before this support, whose weight lasted until it
-        earlier = [
-            g.start
-            for g in score.for_part(f"leg_{side}") + score.for_part(f"lower_leg_{side}")
-            if g.start < m.start
-        ]
-        if earlier:
-            out = min(out, max(earlier))
+        earlier = starts[starts < m.start]
+        if earlier.size:
+            out = min(out, float(earlier.max()))
     return out
 
 

@@ -427,7 +427,7 @@ def test_a_leg_gestures_weight_does_not_depend_on_the_frames_asked_with_it():
 
 
 def test_a_plan_resumed_after_an_edit_is_the_plan_made_afresh():
-    from daskel_app.engine.laban2skel.footsteps import plan_footsteps
+    from daskel_app.engine.laban2skel.footsteps import _segment_arrays, foot_arrays, plan_footsteps
 
     rig = Rig(default_skeleton())
     score = Score(tempo_bpm=120)
@@ -461,3 +461,35 @@ def test_a_plan_resumed_after_an_edit_is_the_plan_made_afresh():
         np.testing.assert_allclose(
             [st.position for st in resumed.steps], [st.position for st in fresh.steps], atol=1e-9
         )
+        # the feet's arrays, spliced from the last plan's, are those of its segments
+        for s in SIDES:
+            spliced, made = foot_arrays(resumed, s), _segment_arrays(resumed.feet[s])
+            assert spliced.keys() == made.keys()
+            for name in made:
+                np.testing.assert_array_equal(spliced[name], made[name])
+
+
+def test_a_two_bone_chain_reaches_its_target_bending_toward_the_pole():
+    # hip at the origin, target 0.6 m straight down, bones 0.45 and 0.42 m: the
+    # knee lies where the law of cosines puts it, on the pole's (forward) side
+    from daskel_app.engine.laban2skel.ik import fabrik, solve_two_bone
+
+    root = np.zeros((2, 3))
+    target = np.array([[0.0, -0.6, 0.0], [0.0, -0.6, 0.0]])
+    pole = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
+    l1, l2, d = 0.45, 0.42, 0.6
+    along = (l1 * l1 - l2 * l2 + d * d) / (2 * d)
+    height = math.sqrt(l1 * l1 - along * along)
+    start = np.stack([root, root + [0.0, -0.45, 0.0], root + [0.0, -0.87, 0.0]], axis=1)
+    chain, reached = fabrik(start, target, [l1, l2], pole)
+    assert reached.all()
+    np.testing.assert_allclose(chain[0, 1], [0.0, -along, height], atol=1e-12)
+    np.testing.assert_allclose(chain[1, 1], [0.0, -along, -height], atol=1e-12)
+    np.testing.assert_allclose(chain[:, 2], target, atol=1e-12)
+    # out of reach: FABRIK straightens toward the target and the PBD correction
+    # keeps the bone lengths
+    far = np.array([[0.0, -1.2, 0.0], [0.0, -1.2, 0.0]])
+    chain, ok = solve_two_bone(root, far, np.array([l1, l2]), pole, math.radians(150))
+    assert not ok.any()
+    np.testing.assert_allclose(np.linalg.norm(chain[:, 1] - chain[:, 0], axis=-1), l1, atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(chain[:, 2] - chain[:, 1], axis=-1), l2, atol=1e-9)

@@ -197,3 +197,61 @@ def test_changed_windows_compared_as_rows_are_those_compared_segment_by_segment(
                 assert got == want
                 checked += want[0] <= want[1]
     assert checked > 10  # edits did change windows
+
+
+def _busy(beats: int, seed: int) -> Score:
+    """A walk with every other column busy too (as the benchmark's, shorter)."""
+    rng = np.random.default_rng(seed)
+    score = Score(tempo_bpm=120)
+    t, side = 0.0, 0
+    while t < beats:
+        d = float(rng.choice([0.5, 1.0, 1.0, 2.0]))
+        code = int(rng.choice([11, 11, 12, 18, 13, 17, 15, 10, 20, 2, 31, 42]))
+        score.add(Movement(("support_left", "support_right")[side], code, t, d))
+        side ^= 1
+        t += d
+    for name in ("upper_arm_left", "upper_arm_right", "leg_left", "leg_right", "head"):
+        t = 0.0
+        while t < beats:
+            d = float(rng.choice([1.0, 2.0]))
+            score.add(Movement(name, int(rng.integers(1, 28)), t, d))
+            t += d
+    return score
+
+
+def test_support_edits_that_keep_their_start_solve_no_keyframe_and_equal_a_full_solve():
+    # a new code or duration of a support changes no gesture track (a leg gesture
+    # ends where that leg's next support starts): only the pelvis and the legs
+    # are posed again, over the steps around it; the centre-of-mass blocks
+    # elsewhere are the last ones (moved)
+    score = _busy(40, seed=3)
+    session = LiveSession(score)
+    total = session.motion.frame_count
+    rng = np.random.default_rng(4)
+    for i in range(8):
+        column = score.for_part(("support_left", "support_right")[i % 2])
+        m = column[int(rng.integers(2, len(column) - 2))]
+        if i == 5:
+            score.change_duration(m, m.duration / 2)
+        else:
+            codes = [c for c in (11, 12, 2, 18, 20, 10, 15, 31, 41) if c != m.code]
+            score.change_code(m, int(rng.choice(codes)))
+        session.update()
+        report = session.last_report
+        assert report.keyframes_solved == 0 and not report.full
+        assert report.frames_posed < total / 2
+        assert_same_motion(session.motion, score_to_motion(score))
+
+
+def test_a_moved_support_that_cuts_a_leg_gesture_short_equals_a_full_solve():
+    # moving a support changes where the leg gesture before it ends: its track
+    # and keyframes change too
+    score = Score(tempo_bpm=120)
+    for i in range(12):
+        score.add(Movement(("support_left", "support_right")[i % 2], 11, 2.0 * i, 1.0))
+    score.add(Movement("leg_right", 6, 3.0, 2.0))  # beats 3-5; the next right support: 6
+    session = LiveSession(score)
+    score.move(score.for_part("support_right")[1], 4.5)  # now it ends the gesture at 4.5
+    session.update()
+    assert session.last_report.keyframes_solved > 0
+    assert_same_motion(session.motion, score_to_motion(score))

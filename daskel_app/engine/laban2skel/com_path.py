@@ -12,9 +12,13 @@ horizontal acceleration is g/h · (pelvis − foot); in double support any
 horizontal acceleration can be produced), and E_comfort = k (ℓ − ℓ_nom)²,
 how far each supporting leg must stretch or compress from its comfortable
 length. A small smoothness term (acceleration) and a pull toward the planned
-path keep the problem well posed. It is solved by scipy.optimize.least_squares
-with a sparse Jacobian; each symbol's knots depend only on its own two fixed
-ends, so an edit changes the path only where it changes the plan.
+path keep the problem well posed. It is solved by scipy.optimize's
+Levenberg-Marquardt (MINPACK, as least_squares(method="lm") calls it) with an
+analytic Jacobian, in blocks of the steps starting in one CHUNK_BEATS stretch;
+each symbol's knots depend only on its own two fixed ends, so an edit changes
+the path only where it changes the plan: given a cache (the live session's),
+a block whose inputs are the last call's same block moved along the floor
+takes that answer, moved, and only the others are solved.
 
 Units: metres, seconds; times in beats are converted with the score's tempo.
 """
@@ -23,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
-from scipy.optimize import least_squares
+from scipy.optimize import leastsq
 
 from daskel_app.engine.laban2skel.geometry import yaw
 from daskel_app.engine.laban2skel.rig import SIDES, Rig
@@ -62,7 +66,7 @@ def optimise_com_path(
     """
     t = np.asarray(pelvis_t, dtype=float)
     p = np.asarray(pelvis_p, dtype=float)
-    inner_t = knot_times(t, free)
+    inner_t, starts = _knots(t, free)
     if inner_t.size == 0:
         return t, p
     planned = PchipInterpolator(t, p, axis=0)(inner_t)
@@ -97,29 +101,53 @@ def optimise_com_path(
     out = base.copy()
     # each step's knots depend only on its own fixed ends: solve the steps in
     # blocks (the steps starting in one CHUNK_BEATS stretch of the score), each
-    # one small, dense, deterministic problem. A block whose inputs are those of
-    # a block solved before, moved along the floor, reuses that answer moved the
-    # same way (the live session's cache: a changed step shifts the later ones)
-    owner = np.floor(_knot_starts(t, free) / CHUNK_BEATS)
-    for bucket in np.unique(owner):
-        sel = np.flatnonzero(owner == bucket)
-        k0 = sel[0]
-        pv = var_of[free_idx[sel] - 1] - k0
-        nv = var_of[free_idx[sel] + 1] - k0
-        pv[var_of[free_idx[sel] - 1] < 0] = -1
-        nv[var_of[free_idx[sel] + 1] < 0] = -1
-        origin = base[free_idx[k0] - 1] * np.array([1.0, 0.0, 1.0])
+    # one small, dense, deterministic problem, in coordinates relative to the
+    # floor point of the key before it. A block whose inputs (so relative) are
+    # those of the same block in the last call (the live session's cache: a
+    # changed step shifts the later ones along the floor) reuses that answer
+    # moved the same way; so does a block whose inputs, rounded, were solved
+    # before (an undo)
+    owner = np.floor(starts / CHUNK_BEATS)
+    buckets, first = np.unique(owner, return_index=True)  # owner is sorted
+    counts = np.diff(np.append(first, n_all))
+    block_of = np.repeat(np.arange(buckets.size), counts)
+    k0 = first[block_of]  # each knot's block's first knot
+    origin = base[free_idx[k0] - 1] * np.array([1.0, 0.0, 1.0])
+    prev_var, next_var = var_of[free_idx - 1], var_of[free_idx + 1]
+    features = np.column_stack(
+        [
+            planned - origin,
+            base[free_idx - 1] - origin,
+            base[free_idx + 1] - origin,
+            c_prev,
+            c_next,
+            *(hip[s] for s in SIDES),
+            *(ankle[s] - origin for s in SIDES),
+        ]
+    )
+    flags = np.column_stack(
+        [prev_var >= 0, next_var >= 0, *(planted[s] for s in SIDES), *(single[s] for s in SIDES)]
+    )
+    answers = np.empty((n_all, 3))
+    reused = _reuse_last(cache, buckets, first, counts, features, flags, comfort, answers)
+    for b in np.flatnonzero(~reused):
+        sel = np.arange(first[b], first[b] + counts[b])
+        pv = prev_var[sel] - first[b]
+        nv = next_var[sel] - first[b]
+        pv[prev_var[sel] < 0] = -1
+        nv[next_var[sel] < 0] = -1
+        o = origin[sel[0]]
         block = _Block(
-            planned[sel] - origin,
-            base[free_idx[sel] - 1] - origin,
-            base[free_idx[sel] + 1] - origin,
+            planned[sel] - o,
+            base[free_idx[sel] - 1] - o,
+            base[free_idx[sel] + 1] - o,
             pv,
             nv,
             c_prev[sel],
             c_here[sel],
             c_next[sel],
             {s: hip[s][sel] for s in SIDES},
-            {s: ankle[s][sel] - origin for s in SIDES},
+            {s: ankle[s][sel] - o for s in SIDES},
             {s: planted[s][sel] for s in SIDES},
             {s: single[s][sel] for s in SIDES},
             {s: omega2[s][sel] for s in SIDES},
@@ -129,21 +157,56 @@ def optimise_com_path(
         if key is not None and key in cache:
             x = cache[key]
         else:
-            x = least_squares(
+            # MINPACK's Levenberg-Marquardt, called as least_squares(method="lm")
+            # calls it (the same answer, bit for bit) without its wrappers' cost
+            x0 = block.planned.ravel()
+            x = leastsq(
                 block.residuals,
-                block.planned.ravel(),
-                jac=block.jacobian,
-                method="lm",
+                x0,
+                Dfun=block.jacobian,
                 xtol=1e-12,
                 ftol=1e-12,
                 gtol=1e-12,
-            ).x
+                maxfev=100 * x0.size,
+            )[0]
             if key is not None:
                 if len(cache) > CACHE_SIZE:
                     cache.clear()
                 cache[key] = x
-        out[free_idx[sel]] = x.reshape(-1, 3) + origin
+        answers[sel] = x.reshape(-1, 3)
+    if cache is not None:
+        cache[_LAST] = (buckets, first, counts, features, flags, comfort, answers)
+    out[free_idx] = answers + origin
     return all_t, out
+
+
+_LAST = "last call"  # the cache's entry for the blocks of the last call
+SAME_INPUTS = 1e-10  # metres (and their seconds' factors): a block's inputs unchanged
+
+
+def _reuse_last(cache, buckets, first, counts, features, flags, comfort, answers) -> np.ndarray:
+    """Which blocks `(B,)` have the inputs of the same block (same bucket, same
+    knots) of the last call, relative to their origin; their answers are
+    copied into `answers`."""
+    last = None if cache is None else cache.get(_LAST)
+    if last is None or last[5] != comfort:
+        return np.zeros(buckets.size, bool)
+    old_buckets, old_first, old_counts, old_features, old_flags, _, old_answers = last
+    j = np.clip(np.searchsorted(old_buckets, buckets), 0, old_buckets.size - 1)
+    matched = (old_buckets[j] == buckets) & (old_counts[j] == counts)
+    if not np.any(matched):
+        return matched
+    block_of = np.repeat(np.arange(buckets.size), counts)
+    knots = np.flatnonzero(matched[block_of])
+    old = old_first[j][block_of[knots]] + (knots - first[block_of[knots]])
+    same = np.all(np.abs(features[knots] - old_features[old]) <= SAME_INPUTS, axis=1)
+    same &= np.all(flags[knots] == old_flags[old], axis=1)
+    ok = np.ones(buckets.size, bool)
+    np.logical_and.at(ok, block_of[knots], same)
+    reused = matched & ok
+    take = reused[block_of[knots]]
+    answers[knots[take]] = old_answers[old[take]]
+    return reused
 
 
 class _Block:
@@ -159,6 +222,7 @@ class _Block:
         self.hip, self.ankle, self.planted, self.single = hip, ankle, planted, single
         self.omega2, self.comfort = omega2, comfort
         self.n = planned.shape[0]
+        self._constant: np.ndarray | None = None
 
     def key(self) -> bytes:
         """The block's inputs, rounded to 1e-9, as bytes (for the cache)."""
@@ -197,6 +261,23 @@ class _Block:
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         n = self.n
         here = x.reshape(-1, 3)
+        if self._constant is None:
+            self._constant = self._constant_jacobian()
+        jac = self._constant.copy()  # all but the comfort rows, which depend on x
+        k = np.arange(n)
+        for i, s in enumerate(SIDES):
+            d = here + self.hip[s] - self.ankle[s]
+            unit = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-12)
+            rows = (6 * n + i * n + k)[:, None]
+            jac[rows, 3 * k[:, None] + np.arange(3)] = W_COMFORT * np.where(
+                self.planted[s][:, None], unit, 0.0
+            )
+        return jac
+
+    def _constant_jacobian(self) -> np.ndarray:
+        """The rows of the Jacobian that do not depend on the knots: smoothness,
+        plan and physics (the pendulum's stiffness is held fixed)."""
+        n = self.n
         jac = np.zeros((10 * n, 3 * n))
         k = np.arange(n)
         has_prev, has_next = self.prev_var >= 0, self.next_var >= 0
@@ -206,13 +287,6 @@ class _Block:
             jac[r[has_prev], 3 * self.prev_var[has_prev] + c] += W_SMOOTH * self.c_prev[has_prev]
             jac[r[has_next], 3 * self.next_var[has_next] + c] += W_SMOOTH * self.c_next[has_next]
             jac[3 * n + 3 * k + c, 3 * k + c] = W_PLAN
-        for i, s in enumerate(SIDES):
-            d = here + self.hip[s] - self.ankle[s]
-            unit = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-12)
-            for c in range(3):
-                jac[6 * n + i * n + k, 3 * k + c] = W_COMFORT * np.where(
-                    self.planted[s], unit[:, c], 0.0
-                )
         stiff = sum(np.where(self.single[s], self.omega2[s], 0.0) for s in SIDES)
         w = W_PHYSICS * (self.single["left"] | self.single["right"])
         for j, c in enumerate((0, 2)):
@@ -223,20 +297,20 @@ class _Block:
         return jac
 
 
-def _knot_starts(t: np.ndarray, free: list[bool]) -> np.ndarray:
-    """The start beat of the step each free knot belongs to (as knot_times orders them)."""
-    out = []
-    for i, ok in enumerate(free):
-        if ok and t[i + 1] > t[i] + 1e-9:
-            out += [t[i]] * len(KNOTS)
-    return np.array(out)
+def _knots(t: np.ndarray, free: list[bool]) -> tuple[np.ndarray, np.ndarray]:
+    """The free knots' beats inside every free interval `(n,)`, and the start
+    beat of the step each belongs to `(n,)`, in time order."""
+    t = np.asarray(t, dtype=float)
+    ok = np.zeros(max(t.size - 1, 0), bool)
+    ok[: len(free)] = np.asarray(free, dtype=bool)[: ok.size]
+    i = np.flatnonzero(ok & (t[1:] > t[:-1] + 1e-9))
+    if i.size == 0:
+        return np.zeros(0), np.zeros(0)
+    a, span = t[i], t[i + 1] - t[i]
+    knots = np.column_stack([a + f * span for f in KNOTS]).ravel()
+    return knots, np.repeat(a, len(KNOTS))
 
 
 def knot_times(t: np.ndarray, free: list[bool]) -> np.ndarray:
     """The free knots' beats inside every free interval."""
-    t = np.asarray(t, dtype=float)
-    out = []
-    for i, ok in enumerate(free):
-        if ok and t[i + 1] > t[i] + 1e-9:
-            out += [t[i] + f * (t[i + 1] - t[i]) for f in KNOTS]
-    return np.array(out)
+    return _knots(t, free)[0]

@@ -285,6 +285,8 @@ class _Planner:
             )
         self._pelvis_key(end)
         self._facing_key(end)
+        if replay is not None:
+            replay.splice_feet()
         self._optimise_path()
         return self.plan
 
@@ -292,13 +294,16 @@ class _Planner:
         """Place the pelvis between the fixed keys by LabanDancer's physics and
         comfort energy (com_path.py)."""
         p = self.plan
-        steps = {(round(a, 9), round(b, 9)) for a, b in p.free}
         t = p.pelvis_t
-        free = [(round(t[i], 9), round(t[i + 1], 9)) in steps for i in range(len(t) - 1)]
+        # the key intervals that are steps' (keys within 1e-9 of a step's ends, as
+        # _pelvis_key merges them), all at once: the rounded ends as complex numbers
+        tk = np.round(np.array(t), 9)
+        steps = np.round(np.array(p.free, dtype=float).reshape(-1, 2), 9)
+        free = np.isin(tk[:-1] + 1j * tk[1:], steps[:, 0] + 1j * steps[:, 1])
         inner = knot_times(np.array(t), free)
         if inner.size == 0:
             return
-        samples = sample_plan(p, inner)
+        samples = sample_plan(p, inner, pelvis=False)
         feet = {}
         for s in SIDES:
             ankle = samples.ground[s].copy()
@@ -314,8 +319,10 @@ class _Planner:
             self.score.seconds_per_beat,
             self.cache,
         )
-        p.pelvis_t = [float(x) for x in knots_t]
-        p.pelvis_p = [row.copy() for row in knots_p]
+        p.pelvis_t = knots_t.tolist()
+        p.pelvis_p = list(knots_p)
+        spline = PchipInterpolator(knots_t, knots_p, axis=0, extrapolate=True)
+        _keep(p, "pelvis", (p.pelvis_t, p.pelvis_p), (knots_t, knots_p, spline))
 
     def _flight(self, t0: float, t1: float) -> None:
         seconds = (t1 - t0) * self.score.seconds_per_beat
@@ -733,6 +740,10 @@ class _Replay:
             self.start, self.suffix = i, k
             self._restore(self.old["states"][i], self.old["lists"])
             self.states = list(self.old["states"][:i])
+        # the feet's segments: the old ones up to `prefix`, then planned again, then
+        # (once joined) the old ones from `at` to `end` moved by `shift` (`splice_feet`)
+        self.prefix = {s: len(planner.plan.feet[s]) if self.old is not None else 0 for s in SIDES}
+        self.moved: dict[str, tuple[int, int, int, np.ndarray]] = {}
 
     # --- saving and restoring -----------------------------------------------------------
 
@@ -831,8 +842,9 @@ class _Replay:
                 rest = [Step(st.side, st.movement, st.position + d, st.facing) for st in rest]
             setattr(plan, name, getattr(plan, name)[: now[i] - back] + list(rest))
         for i, side in enumerate(SIDES):
-            rest = lists[f"feet_{side}"][at[len(_LISTS) + i] : ends[len(_LISTS) + i]]
-            plan.feet[side] = plan.feet[side] + _moved_segments(rest, d)
+            a, b = at[len(_LISTS) + i], ends[len(_LISTS) + i]
+            self.moved[side] = (len(plan.feet[side]), a, b, d)
+            plan.feet[side] = plan.feet[side] + _moved_segments(lists[f"feet_{side}"][a:b], d)
         grow_by = np.array(now) - np.array(at)
         for state, sz, last, shift, gr in old["states"][k:]:
             self.states.append((state, sz, last, shift + d, gr + grow_by))
@@ -858,6 +870,13 @@ class _Replay:
         # the lists go on growing (the last keys, the path): `ends` is where they stop
         lists = {name: getattr(plan, name) for name in _LISTS}
         lists |= {f"feet_{s}": plan.feet[s] for s in SIDES}
+        # (self.old is the resume dict, filled again below: what splice_feet needs
+        # of the last plan is taken first)
+        self._old_arrays = self.old.get("arrays") if self.old is not None else None
+        if self._old_arrays is not None:
+            old_lists = self.old["lists"]
+            if any(len(old_lists[f"feet_{s}"]) != self._old_arrays[s]["t0"].size for s in SIDES):
+                self._old_arrays = None  # not the arrays of those segments: made afresh
         self.resume.clear()
         self.resume.update(
             keys=self.keys,
@@ -867,12 +886,38 @@ class _Replay:
             context=self.context,
         )
 
+    def splice_feet(self) -> None:
+        """Once the plan's feet are complete: their arrays (`foot_arrays`), made
+        from the last plan's where the segments are the last plan's (moved), kept
+        on the plan and for the next run."""
+        plan = self.planner.plan
+        old = self._old_arrays
+        out = {}
+        for s in SIDES:
+            segments = plan.feet[s]
+            p = self.prefix[s]
+            if old is None:
+                value = _segment_arrays(segments)
+            else:
+                replanned = segments[p : self.moved[s][0]] if s in self.moved else segments[p:]
+                pieces = [_rows(old[s], 0, p), _segment_arrays(replanned)]
+                if s in self.moved:
+                    joined, a, b, d = self.moved[s]
+                    moved = _rows(old[s], a, b)
+                    moved["p0"] = moved["p0"] + d
+                    moved["p1"] = moved["p1"] + d
+                    pieces += [moved, _segment_arrays(segments[joined + b - a :])]
+                value = _joined_rows(pieces)
+            _keep(plan, f"feet_{s}", (segments,), value)
+            out[s] = value
+        self.resume["arrays"] = out
+
 
 @dataclass
 class SupportSamples:
     """The plan sampled at frames: all `(frames, ...)` arrays, world metres and radians."""
 
-    pelvis: np.ndarray  # (F, 3)
+    pelvis: np.ndarray | None  # (F, 3)
     facing: np.ndarray  # (F,)
     ground: dict[str, np.ndarray]  # (F, 3) ground point under each ankle
     yaw: dict[str, np.ndarray]  # (F,)
@@ -888,7 +933,7 @@ _KINDS = {"planted": _PLANTED, "swing": _SWING, "pivot": _PIVOT, "air": _AIR}
 
 def _segment_arrays(segments: list[FootSegment]) -> dict[str, np.ndarray]:
     """A foot's segments as arrays, one row a segment."""
-    kinds = np.array([_KINDS[g.kind] for g in segments])
+    kinds = np.array([_KINDS[g.kind] for g in segments], dtype=int)
     return {
         "t0": np.array([g.t0 for g in segments]),
         "t1": np.array([g.t1 for g in segments]),
@@ -903,6 +948,24 @@ def _segment_arrays(segments: list[FootSegment]) -> dict[str, np.ndarray]:
         "bow": np.array([g.bow for g in segments]).reshape(-1, 3),
         "after_swing": np.concatenate([[False], kinds[:-1] == _SWING]),
     }
+
+
+def _rows(arrays: dict[str, np.ndarray], a: int, b: int) -> dict[str, np.ndarray]:
+    """Rows [a, b) of `_segment_arrays`."""
+    return {k: v[a:b] for k, v in arrays.items()}
+
+
+def _joined_rows(pieces: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """`_segment_arrays` of the segments of several pieces one after the other."""
+    out = {k: np.concatenate([p[k] for p in pieces]) for k in pieces[0] if k != "after_swing"}
+    out["after_swing"] = np.concatenate([[False], out["kind"][:-1] == _SWING])
+    return out
+
+
+def _keep(plan: FootstepPlan, name: str, sources: tuple[list, ...], value) -> None:
+    """Keep `value` on the plan as `_cached` would have made it."""
+    cache = plan.__dict__.setdefault("_cache", {})
+    cache[name] = (sources, tuple((id(x), len(x)) for x in sources), value)
 
 
 def _cached(plan: FootstepPlan, name: str, sources: tuple[list, ...], make):
@@ -943,14 +1006,17 @@ def _pelvis_path(plan: FootstepPlan):
     return _cached(plan, "pelvis", (plan.pelvis_t, plan.pelvis_p), make)
 
 
-def sample_plan(plan: FootstepPlan, beats: np.ndarray) -> SupportSamples:
-    """The plan at the given beats (any subset of frames)."""
+def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> SupportSamples:
+    """The plan at the given beats (any subset of frames); without the pelvis
+    (None) unless `pelvis`."""
     beats = np.asarray(beats, dtype=float)
-    pt, pp, spline = _pelvis_path(plan)
-    if spline is not None:
-        pelvis = spline(np.clip(beats, pt[0], pt[-1]))
-    else:
-        pelvis = np.tile(pp[0], (beats.size, 1))
+    at = None
+    if pelvis:
+        pt, pp, spline = _pelvis_path(plan)
+        if spline is not None:
+            at = spline(np.clip(beats, pt[0], pt[-1]))
+        else:
+            at = np.tile(pp[0], (beats.size, 1))
     ft = np.array(plan.facing_t)
     fv = np.array(plan.facing_v)
     facing = np.interp(beats, ft, fv) if len(ft) >= 2 else np.full(beats.size, fv[0])
@@ -959,7 +1025,8 @@ def sample_plan(plan: FootstepPlan, beats: np.ndarray) -> SupportSamples:
         inside = (beats > t0) & (beats < t1)
         f = (beats[inside] - t0) / (t1 - t0)
         rise[inside] += 4.0 * h * f * (1.0 - f)
-    pelvis[:, 1] += rise
+    if at is not None:
+        at[:, 1] += rise
     ground, yaw, releve, lift, planted, toe_up = {}, {}, {}, {}, {}, {}
     for s, segments in plan.feet.items():
         seg = foot_arrays(plan, s)
@@ -985,4 +1052,4 @@ def sample_plan(plan: FootstepPlan, beats: np.ndarray) -> SupportSamples:
         landing = (kind == _PLANTED) & seg["after_swing"][idx] & (r0 == 0.0)
         g_up = np.where(swing & (r1 == 0.0), g_swing, np.where(landing, g_land, 0.0))
         toe_up[s] = HEEL_STRIKE * g_up * g_up * (3.0 - 2.0 * g_up)
-    return SupportSamples(pelvis, facing, ground, yaw, releve, lift, planted, toe_up)
+    return SupportSamples(at, facing, ground, yaw, releve, lift, planted, toe_up)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from daskel_app.engine.laban2skel.geometry import angle_between, norm, normalize
+from daskel_app.engine.laban2skel.geometry import cross, norm, normalize
 
 FABRIK_ITERATIONS = 12
 FABRIK_TOLERANCE = 1e-6
@@ -60,6 +60,18 @@ def fabrik(
         cum = np.concatenate([np.zeros((n, 1)), np.cumsum(lengths, axis=-1)], axis=-1)[far]
         x[far] = root[far][:, None, :] + d[:, None, :] * cum[:, :, None]
     near = ~far
+    if pole is not None and k == 3:
+        # a two-bone chain bending toward a pole has one answer within reach, and
+        # the passes below end on it whatever they did: their last step puts the
+        # end on the target and the middle joint where both bone lengths hold on
+        # the pole's side, from the root and the target alone. So it is placed
+        # at once (bit for bit what the passes give, without their cost)
+        if np.any(near):
+            y = x[near]
+            y[:, -1] = target[near]
+            x[near] = _into_pole_plane(y, pole[near], lengths[near])
+        reached = norm(x[:, -1] - target) < max(tolerance, 1e-5)
+        return x, reached
     if np.any(near):
         y = x[near]
         t = target[near]
@@ -109,12 +121,13 @@ def _into_pole_plane(y: np.ndarray, pole: np.ndarray, lengths: np.ndarray) -> np
 def hinge_angle(chain: np.ndarray, pole: np.ndarray) -> np.ndarray:
     """Signed bend (radians) of a two-bone chain's middle joint: positive when the
     middle joint stands out from the root–end line toward the pole."""
+    add = np.add.reduce  # np.sum's sums, without its per-call cost
     upper = chain[:, 1] - chain[:, 0]
     lower = chain[:, 2] - chain[:, 1]
-    bend = angle_between(upper, lower)
+    bend = np.arctan2(norm(cross(upper, lower)), add(upper * lower, axis=-1))  # angle_between
     line = normalize(chain[:, 2] - chain[:, 0])
-    out = upper - np.sum(upper * line, axis=-1, keepdims=True) * line
-    side = np.sum(out * pole, axis=-1)
+    out = upper - add(upper * line, axis=-1, keepdims=True) * line
+    side = add(out * pole, axis=-1)
     return np.where(side >= 0, bend, -bend)
 
 
@@ -136,12 +149,16 @@ def pbd_correct(
     x = np.array(chain, dtype=float)
     lengths = np.broadcast_to(np.asarray(lengths, dtype=float), (x.shape[0], 2))
     bones = [lengths[:, i, None] for i in range(2)]
+    # the same sums as norm, normalize and hinge_angle, written out: the chains
+    # are few (the frames of one edit), and numpy's per-call cost is most of it
+    add, sqrt = np.add.reduce, np.sqrt
     for _ in range(iterations):
         # distance constraints: project each bone to its length (Newton step of E_d)
         for i, length in enumerate(bones):
             d = x[:, i + 1] - x[:, i]
-            dist = norm(d, keepdims=True)
-            corr = K_DISTANCE * (dist - length) * normalize(d)
+            dist = sqrt(add(d * d, axis=-1, keepdims=True))
+            unit = np.divide(d, dist, out=np.zeros_like(d), where=dist > 1e-12)
+            corr = K_DISTANCE * (dist - length) * unit
             if i == 0:
                 x[:, 1] -= corr
             else:
@@ -150,7 +167,7 @@ def pbd_correct(
         # bending constraint: a hinge must bend toward the pole, no further than max_bend
         theta = hinge_angle(x, pole)
         bad = (theta < 0) | (theta > max_bend)
-        if np.any(bad):
+        if bad.any():
             fixed = _into_pole_plane(x[bad], pole[bad], lengths[bad])
             x[bad, 1] += K_BENDING * (fixed[:, 1] - x[bad, 1])
         x[:, 2] += K_TARGET * (target - x[:, 2])
