@@ -19,6 +19,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from daskel_app.errors import FormatError
+from daskel_app.notation.ew import lsystem as ew_lsystem
+from daskel_app.notation.ew import text as ew_text
 from daskel_app.notation.formats import daskel_json, number_sheet, suite_json
 from daskel_app.skeleton import bvh, kinect
 
@@ -43,8 +45,21 @@ def _number_sheet_seeds() -> list[str]:
     return [number_sheet.dumps(load_score(p)) for p in sorted((ROOT / "scores").glob("*.json"))[:4]]
 
 
+def _lsystem_seeds() -> list[str]:
+    """L-system poses: the ends of the bundled scores (Labanotation ⇄ L-system)."""
+    from daskel_app.engine.laban_lsystem import pose_to_lsystem, score_pose
+    from daskel_app.notation.formats import load_score
+
+    scores = [load_score(p) for p in sorted((ROOT / "scores").glob("*.daskel.json"))[:4]]
+    return [
+        ew_lsystem.format_lsystem(pose_to_lsystem(score_pose(s, s.length_beats))) for s in scores
+    ]
+
+
 READERS = {
     "daskel_json": (lambda t: daskel_json.loads(t, path=NAME), "score"),
+    "ew": (lambda t: ew_text.parse_ew_score(t, path=NAME), "score"),
+    "lsystem": (lambda t: ew_lsystem.parse_lsystem(t, path=NAME), "pose"),
     "number_sheet": (lambda t: number_sheet.loads(t, path=NAME), "score"),
     "suite_json": (lambda t: suite_json.loads(t, path=NAME), "score"),
     "bvh": (lambda t: bvh.parse_bvh(t, path=NAME), "motion"),
@@ -53,6 +68,8 @@ READERS = {
 
 SEEDS = {
     "daskel_json": _seeds(ROOT / "scores", "*.daskel.json"),
+    "ew": _seeds(ROOT / "scores", "*.ew"),
+    "lsystem": _lsystem_seeds(),
     "number_sheet": _number_sheet_seeds(),
     "suite_json": _seeds(DATA / "labanotation-suite" / "library", "*.json"),
     "bvh": [
@@ -156,6 +173,8 @@ def test_a_reader_on_a_mutated_real_file_parses_or_says_format_error(name, data)
 
 FILE_READERS = {
     "daskel.json": daskel_json.load,
+    "ew": ew_text.read_ew_score,
+    "lsys": ew_lsystem.read_lsystem,
     "csv": number_sheet.load,
     "json": suite_json.load,
     "bvh": bvh.read_bvh,

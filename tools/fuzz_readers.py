@@ -27,17 +27,20 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path("/work/shared/data")
 NAME = "fuzzed.input"
-READERS = ["daskel_json", "number_sheet", "suite_json", "bvh", "kinect"]
+READERS = ["daskel_json", "number_sheet", "suite_json", "ew", "lsystem", "bvh", "kinect"]
 MAX_LEN = 8192
 
 
 def reader(name: str):
     """The reader `name` as a function of text."""
+    from daskel_app.notation.ew import lsystem, text
     from daskel_app.notation.formats import daskel_json, number_sheet, suite_json
     from daskel_app.skeleton import bvh, kinect
 
     return {
         "daskel_json": lambda t: daskel_json.loads(t, path=NAME),
+        "ew": lambda t: text.parse_ew_score(t, path=NAME),
+        "lsystem": lambda t: lsystem.parse_lsystem(t, path=NAME),
         "number_sheet": lambda t: number_sheet.loads(t, path=NAME),
         "suite_json": lambda t: suite_json.loads(t, path=NAME),
         "bvh": lambda t: bvh.parse_bvh(t, path=NAME),
@@ -59,6 +62,17 @@ def seeds(name: str) -> list[bytes]:
         return [
             number_sheet.dumps(load_score(p)).encode()
             for p in files(ROOT / "scores", "*.daskel.json")[:4]
+        ]
+    if name == "ew":
+        return [p.read_bytes() for p in files(ROOT / "scores", "*.ew")]
+    if name == "lsystem":
+        from daskel_app.engine.laban_lsystem import pose_to_lsystem, score_pose
+        from daskel_app.notation.ew.lsystem import format_lsystem
+        from daskel_app.notation.formats import load_score
+
+        scores = [load_score(p) for p in files(ROOT / "scores", "*.daskel.json")[:4]]
+        return [
+            format_lsystem(pose_to_lsystem(score_pose(s, s.length_beats))).encode() for s in scores
         ]
     if name == "suite_json":
         return [p.read_bytes() for p in files(DATA / "labanotation-suite" / "library", "*.json")]
