@@ -226,13 +226,12 @@ def gil_hold(edits: int = 10) -> float:
 
     from benchmarks.scores import busy_score
     from daskel_app.notation.score import Movement
-    from daskel_app.ui.live import LiveState, collect_garbage, freeze_long_lived, snapshot_of
+    from daskel_app.ui.live import LiveState, freeze_start_up_heap, snapshot_of
 
+    freeze_start_up_heap()  # as the first window does
     score = busy_score(5.0)
-    collect_garbage(True)  # as the window does when it opens a long score
     state = LiveState(snapshot_of(score))
     state.result(0)
-    freeze_long_lived()  # as the window does once a long score's first solve is shown
     finished = threading.Event()
 
     def work() -> None:

@@ -63,6 +63,11 @@ UNTITLED = "untitled"
 SCORE_SUFFIX = ".daskel.json"
 ABOUT_SUFFIX = ".about.json"
 LOCK_SUFFIX = ".lock"
+# DASKEL before the locks (and before untitled documents had keys of their own)
+# wrote `K.daskel.json` with `K.daskel.source` beside it, holding the document's
+# path ("" for one never saved, K "untitled"); `migrate_legacy` turns the sidecar
+# into `K.about.json`
+LEGACY_SUFFIX = ".daskel.source"
 
 
 def recovery_directory() -> Path:
@@ -162,7 +167,11 @@ def _about_file(directory: Path, key: str) -> Path:
 
 
 def _remove_files(directory: Path, key: str) -> None:
-    for p in (directory / f"{key}{SCORE_SUFFIX}", _about_file(directory, key)):
+    for p in (
+        directory / f"{key}{SCORE_SUFFIX}",
+        _about_file(directory, key),
+        directory / f"{key}{LEGACY_SUFFIX}",
+    ):
         try:
             p.unlink()
         except OSError:
@@ -181,13 +190,48 @@ def _path_or_none(value: object) -> Path | None:
     return Path(value) if isinstance(value, str) and value else None
 
 
+def migrate_legacy(directory: Path, names: list[str]) -> None:
+    """Recovery files of the DASKEL before the locks: a `K.daskel.source` sidecar
+    (the document's path, "" for an untitled one) becomes `K.about.json`, so the
+    recovery is listed with its document; a sidecar without its recovery file
+    is removed. The old version never locked: a key whose lock a running editor
+    holds is left alone."""
+    for name in names:
+        if not name.endswith(LEGACY_SUFFIX):
+            continue
+        key = name[: -len(LEGACY_SUFFIX)]
+        lock = new_lock(directory, key)
+        if not lock.tryLock(0):
+            continue
+        try:
+            sidecar = directory / name
+            if (directory / f"{key}{SCORE_SUFFIX}").is_file() and not _about_file(
+                directory, key
+            ).exists():
+                try:
+                    document = sidecar.read_text(encoding="utf-8").strip()
+                except (OSError, ValueError):
+                    document = ""
+                about = {"document": document or None, "capture": None}
+                write_text_atomic(_about_file(directory, key), json.dumps(about))
+            sidecar.unlink()
+        except OSError:
+            pass  # left as it is: listed as an untitled recovery
+        finally:
+            lock.unlock()
+
+
 def find_recoveries(directory: Path | None = None) -> list[Recovery]:
     """The recovery files in `directory` that no running DASKEL holds, newest
     first, each locked by this process (see Recovery). Leftover lock and about
-    files without a recovery file are removed when stale."""
+    files without a recovery file are removed when stale; the old version's
+    recovery files are migrated first (`migrate_legacy`)."""
     directory = directory if directory is not None else recovery_directory()
     try:
         names = sorted(os.listdir(directory))
+        if any(n.endswith(LEGACY_SUFFIX) for n in names):
+            migrate_legacy(directory, names)
+            names = sorted(os.listdir(directory))
     except OSError:
         return []
     found: list[Recovery] = []

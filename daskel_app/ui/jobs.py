@@ -107,8 +107,11 @@ class Job(QRunnable):
         self.control.cancel()
 
     def run(self) -> None:
+        # the function goes once called: whatever its closure holds (a document's
+        # snapshot, a solved session) must not live as long as this QRunnable
+        fn, self.fn = self.fn, None
         try:
-            result = self.fn(self.control) if self.cancellable else self.fn()
+            result = fn(self.control) if self.cancellable else fn()
         except _Cancelled:
             self.stopped_early = True
             self.signals.stopped.emit()

@@ -35,6 +35,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from PySide6.QtCore import QTimer
 
 from daskel_app.errors import DaskelError
 from daskel_app.notation.score import Score
@@ -75,29 +76,32 @@ def build_session(score: Score, capture=None, fps: float = FPS):
     return LiveSession(score, skeleton=skeleton, fps=fps)
 
 
-def collect_garbage(long_document: bool) -> None:
-    """When a document is opened: give back what was frozen (`freeze_long_lived`)
-    and collect, if the new document is long or something was frozen.
+_start_up_frozen = False
 
-    With a long score open, a full garbage collection walks every live object
-    with the GIL held: ~70 ms, in whichever thread it strikes (a worker's
-    solve makes them happen). Collecting once here, where opening stops the
-    GUI thread anyway (reading the file, building the staff), and freezing the
-    document once solved, keeps those pauses out of the editing."""
+
+def freeze_start_up_heap() -> None:
+    """Once per process, when the first window exists: keep the garbage collector
+    off everything start-up made (`gc.freeze`: the modules, classes and functions
+    of Python, numpy, scipy, Qt and DASKEL, the window's wrappers), which lives
+    as long as the process anyway.
+
+    A full collection walks every tracked object with the GIL held, in
+    whichever thread it strikes: with the start-up heap in it (~120,000
+    objects) that is ~50 ms, with a 5-minute score open ~70–100 ms; without it
+    a few ms, the open document's objects included (measured: 2–5 ms with the
+    5-minute score and the comparison's pyqtgraph open). Documents are never
+    frozen: a closed one's objects go by reference counting, its cycles (if
+    any) at the next collection. `gc.freeze` itself costs nothing (it moves
+    the generations' lists)."""
+    global _start_up_frozen
     import gc
 
-    if long_document or gc.get_freeze_count():
-        gc.unfreeze()  # a closed document's cycles are collected now, not kept
-        gc.collect()
-
-
-def freeze_long_lived() -> None:
-    """Keep the garbage collector off what is alive now (`gc.freeze`): the long
-    document just solved, its staff and its session; later collections walk
-    only what came since (~3 ms). `collect_garbage` unfreezes them again."""
-    import gc
+    if _start_up_frozen:
+        return
+    import daskel_app.engine.session  # noqa: F401  (the first solve's: frozen with the rest)
 
     gc.freeze()
+    _start_up_frozen = True
 
 
 def snapshot_of(score: Score) -> Score:
@@ -182,6 +186,12 @@ class LiveState:
                 self.session = None  # half-updated: solved again next time
                 raise
         return self.result(revision, start)
+
+    def close(self) -> None:
+        """The document went: the session stops following the mirror (which breaks
+        their reference cycle, so both go by reference counting at once)."""
+        if self.session is not None:
+            self.session.close()
 
     def result(self, revision: int, start: float | None = None) -> LiveResult:
         """The session's state now, as copies the GUI thread can keep."""
@@ -299,12 +309,20 @@ class LiveSolver:
         elif not in_worker or is_short(score, fps, inline_movements):
             self._inline()
         else:
-            self._start()
+            # the opening solve starts at the next event-loop pass, once the new
+            # staff is drawn: painting it while a worker contends for the GIL
+            # takes twice as long
+            self._again = True
+            QTimer.singleShot(0, self._start_opening)
 
     @property
     def busy(self) -> bool:
         """A job is running (or an edit waits for one)."""
         return self._job is not None or self._again
+
+    def _start_opening(self) -> None:
+        if not self._closed and self._job is None and self._again:
+            self._start()
 
     def edited(self) -> None:
         """The score changed: solve it again (now, or after the running job)."""
@@ -330,6 +348,16 @@ class LiveSolver:
         """The document goes: no more jobs, and no result from a running one."""
         self._closed = True
         self._again = False
+        if self._adopted is not None:
+            self._adopted[1].close()
+            self._adopted = None
+        if self._job is None:  # else the running job's state is closed when it ends
+            self._release()
+
+    def _release(self) -> None:
+        if self._state is not None:
+            self._state.close()
+            self._state = None
 
     # -- running -----------------------------------------------------------------
 
@@ -366,6 +394,8 @@ class LiveSolver:
     def _done(self, done: tuple[LiveState, LiveResult]) -> None:
         self._job = None
         if self._closed:
+            self._state = done[0]
+            self._release()
             return
         self._show(*done)
         if self._again:
@@ -374,6 +404,7 @@ class LiveSolver:
     def _failed(self, error: BaseException) -> None:
         self._job = None
         if self._closed:
+            self._release()
             return
         self.on_error(error)
         if self._again:
@@ -405,13 +436,19 @@ OPEN_STAGES = {
     "solving": ("Solving the dance (Laban2Skel)…", 0.25),
     "comparing": ("Comparing the capture with its notation…", 0.05),
 }
+# restoring a notated capture after a crash: its notation is the recovered score
+RESTORE_STAGES = {
+    "reading": ("Reading {name} again…", 0.45),
+    "solving": ("Solving the recovered notation (Laban2Skel)…", 0.45),
+    "comparing": ("Comparing the capture with its notation…", 0.10),
+}
 
 
-def stage_percent(stage: str, fraction: float) -> int:
+def stage_percent(stage: str, fraction: float, stages: dict = OPEN_STAGES) -> int:
     """How far, 0–100, opening a capture is at `fraction` (0–1; negative: not
-    known, its start) of `stage`."""
+    known, its start) of `stage`, one of `stages` (OPEN_STAGES, RESTORE_STAGES)."""
     done = 0.0
-    for name, (_, share) in OPEN_STAGES.items():
+    for name, (_, share) in stages.items():
         if name == stage:
             return round(100 * (done + share * min(max(fraction, 0.0), 1.0)))
         done += share
@@ -428,36 +465,24 @@ class OpenedCapture:
     difference: tuple  # capture_difference's (beats, values, unit)
 
 
-def open_capture(path, control: JobControl) -> OpenedCapture:
-    """In a worker: read a BVH or Kinect v2 CSV capture, notate it (Skel2Laban),
-    solve its dance and compare. Reports each stage through `control` and stops
-    (unwinds) at its next check once cancelled. DaskelError names the file."""
-    from pathlib import Path
-
-    from daskel_app.engine.skel2laban.notate import motion_to_score
-
-    path = Path(path)
+def _read_capture(path, control: JobControl):
+    """A BVH or Kinect v2 CSV capture, read with progress reports ("reading")."""
     control.progress("reading", 0.0)
     suffix = path.suffix.lower()
     if suffix == ".bvh":
         from daskel_app.skeleton.bvh import read_bvh
 
-        motion = read_bvh(path, progress=control.reporter("reading"))
-    elif suffix == ".csv":
+        return read_bvh(path, progress=control.reporter("reading"))
+    if suffix == ".csv":
         from daskel_app.skeleton.kinect import read_kinect_csv
 
-        motion = read_kinect_csv(path, progress=control.reporter("reading"))
-    else:
-        from daskel_app import api
+        return read_kinect_csv(path, progress=control.reporter("reading"))
+    from daskel_app import api
 
-        motion = api.load_motion(path)  # refuses it, naming the known formats
-    control.progress("notating", 0.0)
-    try:
-        score = motion_to_score(motion, progress=control.reporter("notating"))
-    except DaskelError as e:
-        raise e.located(path=path) from None
-    if not score.title or score.title == "Untitled":
-        score.title = path.stem
+    return api.load_motion(path)  # refuses it, naming the known formats
+
+
+def _solved_and_compared(motion, score: Score, control: JobControl) -> OpenedCapture:
     control.progress("solving", -1.0)
     prepared = solve_prepared(score, motion, control)
     control.progress("comparing", 0.0)
@@ -468,3 +493,33 @@ def open_capture(path, control: JobControl) -> OpenedCapture:
     difference = capture_difference(motion, prepared[1].motion, score.tempo_bpm)
     control.progress("comparing", 1.0)
     return OpenedCapture(motion, score, prepared, difference)
+
+
+def open_capture(path, control: JobControl) -> OpenedCapture:
+    """In a worker: read a BVH or Kinect v2 CSV capture, notate it (Skel2Laban),
+    solve its dance and compare. Reports each stage (OPEN_STAGES) through
+    `control` and stops (unwinds) at its next check once cancelled.
+    DaskelError names the file."""
+    from pathlib import Path
+
+    from daskel_app.engine.skel2laban.notate import motion_to_score
+
+    path = Path(path)
+    motion = _read_capture(path, control)
+    control.progress("notating", 0.0)
+    try:
+        score = motion_to_score(motion, progress=control.reporter("notating"))
+    except DaskelError as e:
+        raise e.located(path=path) from None
+    if not score.title or score.title == "Untitled":
+        score.title = path.stem
+    return _solved_and_compared(motion, score, control)
+
+
+def reopen_capture(path, score: Score, control: JobControl) -> OpenedCapture:
+    """In a worker: read again the capture that the recovered notation `score`
+    (not shown yet: this job's) was made from, solve `score` on it and compare
+    (RESTORE_STAGES, cancellable as `open_capture`)."""
+    from pathlib import Path
+
+    return _solved_and_compared(_read_capture(Path(path), control), score, control)

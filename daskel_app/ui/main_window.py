@@ -61,9 +61,7 @@ from daskel_app.ui.live import (
     LiveResult,
     LiveSolver,
     build_session,
-    collect_garbage,
-    freeze_long_lived,
-    is_short,
+    freeze_start_up_heap,
     stage_percent,
 )
 from daskel_app.ui.lsystem_panel import LSystemPanel
@@ -74,6 +72,8 @@ from daskel_app.ui.viewport.widget import SkeletonViewport
 FPS = 30.0
 SOLVING = "Solving the dance…"  # the status bar's right end while a score's first solve runs
 MAX_RECENT = 8
+# a score file larger than this (~850 movements, ~15 ms to read) is read in a worker
+LARGE_SCORE_BYTES = 64 * 1024
 NUMBER_SHEET_MARK = "DASKEL number notation sheet"
 SCORE_FILTER = "Scores (*.daskel.json *.json *.csv)"
 MOTION_FILTER = "Motion captures (*.bvh *.csv)"
@@ -174,6 +174,7 @@ class MainWindow(QMainWindow):
         self.unattended = False  # no questions (--screenshot): no recovery offers, copies
         self.copy_of: Path | None = None  # a copy of a document open in another DASKEL
         self.capture_path: Path | None = None  # the file self.capture was read from
+        self._score_job: Job | None = None  # a long score file being read (open_path)
         self.setAcceptDrops(True)
         self.resize(1280, 800)
 
@@ -245,6 +246,7 @@ class MainWindow(QMainWindow):
         # the indent can be off by half a scroll bar and cut the right margin)
         self.editor.view.setAlignment(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignVCenter)
         self._restore_settings()
+        freeze_start_up_heap()  # full garbage collections walk documents only: a few ms
 
     # -- actions and menus -------------------------------------------------------
 
@@ -343,6 +345,10 @@ class MainWindow(QMainWindow):
         `session`: a LiveSession solved for a score equal to `score` elsewhere;
         `prepared`: a LiveState and its first result (live.solve_prepared), made
         in a worker; else the score is solved now (live.LiveSolver)."""
+        if self._score_job is not None:  # a long score still being read: not shown now
+            self._score_job.cancel()
+            self._score_job = None
+            self._score_progress.reset()
         self.autosave.attach(path, capture_path, adopt=recovered)
         self.copy_of = None
         self.capture_path = Path(capture_path) if capture_path is not None else None
@@ -362,13 +368,10 @@ class MainWindow(QMainWindow):
         bar.setValue(bar.minimum())  # the staff's left margin: measure numbers, cursor handle
         self.shown = None
         self._edit_started, self._frame_due = None, False
-        self.viewport.set_motion(None)  # until the new score's dancer is solved
-        self.viewport.set_footsteps([])
         self._setup_comparison()
         self.transport.set_timing(
             score.tempo_bpm, score.beats_per_measure, max(score.length_beats, 1.0)
         )
-        collect_garbage(not is_short(score, FPS))  # not later, in the middle of editing
         self.live = LiveSolver(
             score,
             self._show_motion,
@@ -382,10 +385,27 @@ class MainWindow(QMainWindow):
             prepared=prepared,
             session=session,
         )
+        later = self.shown is None and bool(self.viewport.frame_count or self.viewport._footsteps)
         if self.shown is None:  # a long score: its dancer comes from the worker
             self.latency_label.setText(SOLVING)
-        self.seek(0.0)
+        if later:
+            # the old dancer goes at the next event-loop pass: its 3-D frame (~20 ms
+            # on software OpenGL) is not drawn with the new staff's first
+            live = self.live
+            QTimer.singleShot(0, lambda: self._clear_dancer(live))
+        self.seek(0.0, dancer=not later)
         self._update_title()
+        if capture is not None and recovered is None:
+            # a fresh notation: modified with no edit (the undo stack was cleared, which
+            # signals nothing), and its Skel2Laban took work that a crash must not lose
+            self.autosave.edited()
+
+    def _clear_dancer(self, live: LiveSolver) -> None:
+        """No dancer until `live`'s first solve (if it is still to come)."""
+        if self.live is live and self.shown is None:
+            self.viewport.set_motion(None)
+            self.viewport.set_footsteps([])
+            self.viewport.set_frame(self.frame_of(self.transport.beat))
 
     def _autosave_edited(self, *_: object) -> None:
         if self.modified:
@@ -425,33 +445,34 @@ class MainWindow(QMainWindow):
             self.documentReady.emit()
             return True
 
-        def work():
-            from daskel_app import api
-            from daskel_app.ui.live import solve_prepared
+        from daskel_app.ui.live import RESTORE_STAGES, reopen_capture
 
-            motion = api.load_motion(capture)
-            return motion, solve_prepared(score, motion, fps=FPS)  # not shown yet: ours
-
-        def done(result) -> None:
-            motion, prepared = result
+        def done(opened) -> None:
             self._set_document(
                 score,
                 entry.document,
-                capture=motion,
-                prepared=prepared,
+                capture=opened.motion,
+                prepared=opened.prepared,
                 capture_path=capture,
                 recovered=entry,
             )
+            self._show_difference(opened)
             self.documentReady.emit()
 
-        def failed(error) -> None:
+        def without_capture(why: str) -> None:
             self._set_document(score, entry.document, recovered=entry)
-            self.statusBar().showMessage(
-                f"Restored {entry.name}; the capture {capture} cannot be read: {error}", 10000
-            )
+            self.statusBar().showMessage(f"Restored {entry.name}; {why}", 10000)
             self.documentReady.emit()
 
-        self._restore_job = start_job(work, done, failed)
+        self._capture_job(
+            capture,
+            f"Restore {entry.name}",
+            RESTORE_STAGES,
+            lambda control: reopen_capture(capture, score, control),
+            done,
+            lambda error: without_capture(f"the capture {capture} cannot be read: {error}"),
+            lambda: without_capture("reading its capture was cancelled: no comparison"),
+        )
         return True
 
     def _ask_open_copy(self, path: Path, pid: int) -> bool:
@@ -492,23 +513,84 @@ class MainWindow(QMainWindow):
     def open_path(self, path: str | Path, ask: bool = True) -> bool:
         """Open a score, or a motion (notated in a worker thread). On a bad file an
         error dialog names it and the current document stays. True if opened (or,
-        for a motion, started)."""
+        for a motion or a score file over LARGE_SCORE_BYTES, read in a worker:
+        started; documentReady follows once it is shown)."""
         path = Path(path)
         if ask and not self.maybe_save():
             return False
         if is_motion_file(path):
             self._open_motion(path)
             return True
+        try:
+            large = path.stat().st_size > LARGE_SCORE_BYTES
+        except OSError:
+            large = False  # load_score says why it cannot be read
+        if large and not self.unattended:
+            self._open_score_in_worker(path)
+            return True
         from daskel_app.notation.formats import load_score
 
         try:
             score = load_score(path)
-        except DaskelError as e:
-            self._error("Cannot open the file", str(e.located(path=path)))
+        except (DaskelError, OSError) as e:
+            self._score_unreadable(path, e)
             return False
-        except OSError as e:
-            self._error("Cannot open the file", f"{path}: {e.strerror or e}")
-            return False
+        return self._show_opened_score(path, score)
+
+    def _score_unreadable(self, path: Path, error: BaseException) -> None:
+        if isinstance(error, DaskelError):
+            self._error("Cannot open the file", str(error.located(path=path)))
+        elif isinstance(error, OSError):
+            self._error("Cannot open the file", f"{path}: {error.strerror or error}")
+        else:
+            self._error(
+                "Cannot open the file",
+                f"{path}: {type(error).__name__}: {error}",
+                getattr(error, "__traceback_text__", ""),
+            )
+
+    def _open_score_in_worker(self, path: Path) -> None:
+        """Read and parse a long score file in a worker (~0.1–0.2 s for a 5-minute
+        score: too long for the GUI thread), behind a progress dialog (shown after
+        300 ms) whose Cancel drops the result; the current document stays until
+        the score is shown. Edits made to it meanwhile are asked about again."""
+        from daskel_app.notation.formats import load_score
+
+        if self._score_job is not None:
+            self._score_job.cancel()  # a newer open wins
+        progress = QProgressDialog(f"Reading {path.name}…", "Cancel", 0, 0, self)
+        progress.setWindowTitle("Open score")
+        progress.setWindowModality(Qt.WindowModality.WindowModal)
+        progress.setMinimumDuration(300)
+        edits = self.undo_stack.index()
+
+        def finished(job: Job) -> bool:
+            progress.reset()
+            if self._score_job is not job:
+                return False
+            self._score_job = None
+            return True
+
+        def done(score) -> None:
+            if not finished(job):
+                return
+            if self.undo_stack.index() != edits and not self.maybe_save():
+                return  # edited while the file was read, and the user keeps that
+            self._show_opened_score(path, score)
+
+        def failed(error) -> None:
+            if finished(job):
+                self._score_unreadable(path, error)
+
+        job = start_job(lambda: load_score(path), done, failed)
+        progress.canceled.connect(job.cancel)
+        progress.canceled.connect(lambda: finished(job))
+        self._score_job = job
+        self._score_progress = progress
+        self.statusBar().showMessage(f"Opening {path}…", 4000)
+
+    def _show_opened_score(self, path: Path, score: Score) -> bool:
+        """Show a score read from `path`, or a copy of it when another DASKEL has it open."""
         holder = self.autosave.holder(path)
         if holder is not None:  # open in another DASKEL: its file, its recovery
             if not (self.unattended or self._ask_open_copy(path, holder)):
@@ -526,35 +608,56 @@ class MainWindow(QMainWindow):
         self.documentReady.emit()
         return True
 
+    def _capture_job(
+        self, path: Path, title: str, stages: dict, work, done, failed, stopped
+    ) -> Job:
+        """Run `work(control)` (live.open_capture, live.reopen_capture) in a worker
+        behind a progress dialog that shows its stage (`stages`) and how far it is,
+        and whose Cancel stops it (`stopped()` then); `done(OpenedCapture)` or
+        `failed(error)` after it. The dialog is `_motion_progress`."""
+        progress = QProgressDialog(
+            stages["reading"][0].format(name=path.name), "Cancel", 0, 100, self
+        )
+        progress.setWindowTitle(title)
+        progress.setWindowModality(Qt.WindowModality.WindowModal)
+        progress.setMinimumDuration(300)
+        progress.setValue(0)
+
+        def advanced(stage: str, fraction: float) -> None:
+            label = stages.get(stage, (stage, 0))[0].format(name=path.name)
+            if progress.labelText() != label:
+                progress.setLabelText(label)
+            progress.setValue(min(stage_percent(stage, fraction, stages), 99))
+
+        def finish(then, *args) -> None:
+            progress.reset()
+            then(*args)
+
+        job = start_job(
+            work,
+            lambda opened: finish(done, opened),
+            lambda error: finish(failed, error),
+            cancellable=True,
+            on_progress=advanced,
+            on_stopped=lambda: finish(stopped),
+        )
+        progress.canceled.connect(job.cancel)
+        self._motion_job = job
+        self._motion_progress = progress
+        return job
+
     def _open_motion(self, path: Path) -> None:
         """Read, notate (Skel2Laban) and solve a capture in a worker, behind a
         progress dialog whose Cancel stops the work (live.open_capture); the
         current document stays until the capture is ready."""
         from daskel_app.ui.live import open_capture
 
-        progress = QProgressDialog(
-            OPEN_STAGES["reading"][0].format(name=path.name), "Cancel", 0, 100, self
-        )
-        progress.setWindowTitle("Open motion capture")
-        progress.setWindowModality(Qt.WindowModality.WindowModal)
-        progress.setMinimumDuration(300)
-        progress.setValue(0)
-
-        def advanced(stage: str, fraction: float) -> None:
-            label = OPEN_STAGES.get(stage, (stage, 0))[0].format(name=path.name)
-            if progress.labelText() != label:
-                progress.setLabelText(label)
-            progress.setValue(min(stage_percent(stage, fraction), 99))
-
         def done(opened) -> None:
-            progress.reset()
             score = opened.score
             self._set_document(
                 score, None, capture=opened.motion, prepared=opened.prepared, capture_path=path
             )
-            if self.timeline is not None:
-                self.timeline.set_difference(*opened.difference)
-                self._compare_timer.stop()  # computed with the notation: nothing to redo
+            self._show_difference(opened)
             self._add_recent(path)
             self.statusBar().showMessage(
                 f"Notated {path.name}: {len(score)} movements, {score.length_beats:g} beats "
@@ -564,11 +667,9 @@ class MainWindow(QMainWindow):
             self.documentReady.emit()
 
         def stopped() -> None:
-            progress.reset()
             self.statusBar().showMessage(f"Opening {path.name} was cancelled", 5000)
 
         def failed(error) -> None:
-            progress.reset()
             if isinstance(error, DaskelError):
                 self._error("Cannot open the motion", str(error.located(path=path)))
             elif isinstance(error, OSError):
@@ -580,17 +681,21 @@ class MainWindow(QMainWindow):
                     getattr(error, "__traceback_text__", ""),
                 )
 
-        job = start_job(
+        self._capture_job(
+            path,
+            "Open motion capture",
+            OPEN_STAGES,
             lambda control: open_capture(path, control),
             done,
             failed,
-            cancellable=True,
-            on_progress=advanced,
-            on_stopped=stopped,
+            stopped,
         )
-        progress.canceled.connect(job.cancel)
-        self._motion_job = job
-        self._motion_progress = progress
+
+    def _show_difference(self, opened) -> None:
+        """The difference timeline computed with the capture's opening."""
+        if self.timeline is not None:
+            self.timeline.set_difference(*opened.difference)
+            self._compare_timer.stop()  # computed with the notation: nothing to redo
 
     def maybe_save(self) -> bool:
         """Ask to save a modified document: True to go on (saved or discarded)."""
@@ -808,8 +913,6 @@ class MainWindow(QMainWindow):
             self.score.tempo_bpm, self.score.beats_per_measure, max(self.score.length_beats, 1.0)
         )
         live = self.live
-        if result.revision == 0 and not is_short(self.score, FPS):
-            freeze_long_lived()  # a long document: no ~70 ms garbage collections later
         if live is None or result.revision >= live.revision:  # every edit is in it
             self._frame_due = self._edit_started is not None
             if self.latency_label.text() == SOLVING:
@@ -841,7 +944,8 @@ class MainWindow(QMainWindow):
 
     def _setup_comparison(self) -> None:
         """The ghost and the difference timeline for a capture (filled by the solves)."""
-        self.viewport.set_ghost_motion(None)
+        if self.viewport._ghost is not None:  # (no needless 3-D frame while opening)
+            self.viewport.set_ghost_motion(None)
         self.viewport_ghost_frames = -1
         if self.capture is None:
             self.compare_dock.hide()
@@ -892,8 +996,9 @@ class MainWindow(QMainWindow):
         """The motion frame shown at `beat`."""
         return int(round(beat * self.score.seconds_per_beat * FPS))
 
-    def seek(self, beat: float, source: str = "") -> None:
-        """Move every view to `beat` (the one that moved it is `source`)."""
+    def seek(self, beat: float, source: str = "", dancer: bool = True) -> None:
+        """Move every view to `beat` (the one that moved it is `source`; the
+        viewport too unless not `dancer`)."""
         beat = max(float(beat), 0.0)
         if source != "transport":
             self.transport.set_beat(beat)
@@ -901,7 +1006,8 @@ class MainWindow(QMainWindow):
             self.editor.set_cursor(beat)
         if self.timeline is not None and source != "timeline":
             self.timeline.set_cursor(beat)
-        self.viewport.set_frame(self.frame_of(beat))
+        if dancer:
+            self.viewport.set_frame(self.frame_of(beat))
         self.lsystem_dock.set_beat(beat)
 
     def _loop_range(self) -> tuple[float, float]:

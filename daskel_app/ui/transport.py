@@ -75,7 +75,7 @@ class TransportBar(QToolBar):
         self._timer.setInterval(TICK_MS)
         self._timer.timeout.connect(self.tick)
         self._last_click: int | None = None
-        self.click = Click(self)
+        self.click = Click(self)  # its sounds load when the metronome is switched on
         # the flash of a click ends on a timer of the bar's own, which dies with it
         self._flash_timer = QTimer(self)
         self._flash_timer.setSingleShot(True)
@@ -105,8 +105,10 @@ class TransportBar(QToolBar):
         self.metronome_action = QAction("Click", self)
         self.metronome_action.setCheckable(True)
         self.metronome_action.setToolTip(
-            "Metronome: a click (the system bell) and a flash of the beat display on every beat"
+            "Metronome: a click on every beat (higher on the first of a measure)"
+            " and a flash of the beat display"
         )
+        self.metronome_action.toggled.connect(lambda on: on and self.click.prepare())
         for action in (self.play_action, self.stop_action, self.loop_action):
             self.addAction(action)
 

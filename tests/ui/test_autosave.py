@@ -336,6 +336,51 @@ def test_stale_leftovers_without_a_recovery_file_are_cleared(folder, holder_proc
     assert sorted(os.listdir(folder)) == ["untitled-3333333333333333.lock"]
 
 
+def old_version_recovery(folder, score, document) -> str:
+    """What DASKEL before the locks left after a crash: `K.daskel.json` and a
+    `K.daskel.source` holding the document's path ("" and K "untitled" for a
+    document never saved), as its Autosaver.save_now wrote them."""
+    folder.mkdir(exist_ok=True)
+    key = recovery_key(document) if document is not None else "untitled"
+    daskel_json.save(score, folder / f"{key}.daskel.json")
+    (folder / f"{key}.daskel.source").write_text(str(document or ""))
+    return key
+
+
+def test_an_old_versions_recoveries_are_listed_with_their_documents(
+    walk, document, folder, settings, savers
+):
+    keyed = old_version_recovery(folder, walk, document)
+    untitled_score = walk.copy()
+    untitled_score.add(Movement("head", 2, 4.0, 1.0))
+    untitled = old_version_recovery(folder, untitled_score, None)
+    stamp = (folder / f"{keyed}.daskel.json").stat().st_mtime
+    entries = {e.key: e for e in find_recoveries(folder)}
+    assert set(entries) == {keyed, untitled}
+    assert entries[keyed].document == document and entries[keyed].name == "walk.daskel.json"
+    assert entries[keyed].movements == 4 and entries[keyed].saved_at == stamp
+    assert entries[untitled].document is None and entries[untitled].capture is None
+    assert entries[untitled].name == "Untitled “walk”" and entries[untitled].movements == 5
+    assert not list(folder.glob("*.source"))  # migrated: the new format's about files
+    assert json.loads((folder / f"{keyed}.about.json").read_text())["document"] == str(document)
+    # restored, it goes on in the same files, and a normal close removes them all
+    saver = Autosaver(lambda: untitled_score, lambda: None, settings, folder)
+    savers.append(saver)
+    saver.attach(None, adopt=entries[untitled])
+    assert saver.key == untitled and saver.save_now()
+    assert daskel_json.load(folder / "untitled.daskel.json") == untitled_score
+    saver.close()
+    entries[keyed].discard()
+    assert sorted(os.listdir(folder)) == []
+
+
+def test_an_old_versions_sidecar_without_its_recovery_is_removed(folder):
+    folder.mkdir()
+    (folder / "untitled.daskel.source").write_text("")
+    assert find_recoveries(folder) == []
+    assert os.listdir(folder) == []
+
+
 # -- the dialog ----------------------------------------------------------------------
 
 

@@ -30,6 +30,7 @@ def test_each_click_is_a_short_burst_at_its_pitch(accent, hertz):
 
 def test_the_sounds_are_the_click_files(qapp):
     player = Click()
+    player.prepare()
     if not player.effects:
         pytest.fail("QtMultimedia did not load: install PySide6-Addons and libpulse0")
     for accent, effect in player.effects.items():
@@ -48,6 +49,7 @@ def test_with_an_audio_output_the_sound_plays(qapp, monkeypatch):
     bells: list[int] = []
     monkeypatch.setattr(QApplication, "beep", staticmethod(lambda: bells.append(1)))
     player = Click()
+    player.prepare()
     played: list[bool] = []
     for accent, effect in player.effects.items():
         monkeypatch.setattr(effect, "play", lambda a=accent: played.append(a))
@@ -59,11 +61,11 @@ def test_with_an_audio_output_the_sound_plays(qapp, monkeypatch):
 
 def test_no_multimedia_means_the_bell(qapp, monkeypatch):
     # a machine whose QtMultimedia cannot load (no libpulse) still clicks
-    monkeypatch.setattr(click_module, "QSoundEffect", None)
+    monkeypatch.setattr(click_module, "_multimedia", lambda: None)
     bells: list[int] = []
     monkeypatch.setattr(QApplication, "beep", staticmethod(lambda: bells.append(1)))
     player = Click()
-    assert player.effects == {} and not player.audible()
+    assert not player.audible() and player.effects == {}
     assert player.play(accent=False) == "bell" and bells == [1]
 
 
@@ -73,6 +75,13 @@ class FakeClock:
 
     def __call__(self) -> float:
         return self.now
+
+
+def test_nothing_is_loaded_until_the_metronome_is_used(qapp):
+    bar = TransportBar()
+    assert bar.click.effects == {} and not bar.click._prepared
+    bar.metronome_action.setChecked(True)  # switching it on gets the sounds ready
+    assert bar.click._prepared
 
 
 def test_the_downbeat_gets_the_accent(qapp, monkeypatch):

@@ -111,3 +111,88 @@ def test_render_of_a_bad_score_is_one_line_naming_it(tmp_path, capsys):
     assert main(["render", str(bad), "-o", str(tmp_path / "o.png")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(bad) in err[0]
+
+
+# -- a long score's items, made lazily ----------------------------------------------
+
+
+def _long_score():
+    from benchmarks.scores import busy_score
+
+    score = busy_score(1.0)  # a minute, every column busy: ~1,000 movements
+    assert len(score) > 2 * scene_module().EAGER_MOVEMENTS
+    return score
+
+
+def scene_module():
+    from daskel_app.ui.staff import scene
+
+    return scene
+
+
+def test_a_long_scores_items_come_in_slices_and_each_at_its_place(qtbot):
+    score = _long_score()
+    scene = StaffScene(score)
+    made = [i for i in scene.items() if isinstance(i, SymbolItem)]
+    assert not scene.filled and len(made) < len(score)  # nothing made in one go
+    qtbot.waitUntil(lambda: scene.filled, timeout=10000)  # the event loop's idle slices
+    items = [i for i in scene.items() if isinstance(i, SymbolItem)]
+    assert {i.movement for i in items} == set(score.movements) and len(items) == len(score)
+    for item in items:  # each where the layout puts its movement
+        m = item.movement
+        assert item.symbol_rect() == L.symbol_rect_at(m.part, m.start, m.duration)
+    scene.close()
+
+
+def test_an_item_asked_for_before_its_slice_is_made_then(qtbot):
+    score = _long_score()
+    scene = StaffScene(score)
+    last = score.movements[-1]
+    item = scene.item_for(last)  # far up the score: not reached by a slice yet
+    assert item is not None and item.movement == last and item.scene() is scene
+    assert scene.item_for(last) is item  # made once
+    scene.select_movements([score.movements[-2]])
+    assert scene.selected_movements() == [score.movements[-2]]
+    pos = item.symbol_rect().center()
+    assert scene.symbol_at(pos) is item
+    assert len(scene.symbol_items()) == len(score) and scene.filled  # all, now
+    scene.close()
+
+
+def test_a_movement_removed_before_its_item_was_made_never_gets_one(qtbot):
+    score = _long_score()
+    scene = StaffScene(score)
+    gone = score.movements[-1]
+    score.remove(gone)
+    qtbot.waitUntil(lambda: scene.filled, timeout=10000)
+    assert scene.item_for(gone) is None
+    assert gone not in {i.movement for i in scene.symbol_items()}
+    assert len(scene.symbol_items()) == len(score)
+    scene.close()
+
+
+def test_the_view_makes_the_items_it_shows_at_once(qtbot):
+    from daskel_app.ui.staff.view import StaffView
+
+    score = _long_score()
+    view = StaffView(score)
+    view.resize(500, 700)
+    view.show()
+    qtbot.waitExposed(view)
+    view.staff._fill_timer.stop()  # no idle slices: only what the view asks for
+
+    def shown_movements():
+        rect = view.mapToScene(view.viewport().rect()).boundingRect()
+        lo, hi = L.beat_of(rect.bottom()), L.beat_of(rect.top())
+        return {m for m in score.movements if m.end > lo and m.start < hi}
+
+    def made():
+        return set(view.staff._items)
+
+    assert shown_movements() and shown_movements() <= made()
+    view.set_cursor(score.length_beats - 4.0)  # "follow" off: nothing scrolls
+    view.scroll_to_beat(score.length_beats - 4.0)  # scrolled to the end of the score
+    assert shown_movements() <= made() and len(made()) < len(score)
+    view.set_zoom(0.3)  # zoomed out: more beats in view
+    assert shown_movements() <= made()
+    view.staff.close()

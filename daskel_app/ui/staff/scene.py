@@ -6,14 +6,25 @@ starting position, headers) is painted in `drawBackground` for the exposed
 rectangle only; each movement is a SymbolItem; a small circle is the hold sign
 of a gesture part after its last symbol; the time cursor is an item. The scene
 listens to the Score and replaces only the items that an edit touches.
+
+A long score's items are made a slice at a time (`EAGER_MOVEMENTS`): making
+all 5,340 of a 5-minute score at once holds the GUI thread for ~150 ms. An
+editable scene makes at once the items of the beats its view shows
+(`make_items_in`, called by StaffView whenever it scrolls, resizes or zooms)
+and the rest in slices of at most `FILL_SLICE_SECONDS`, one per event-loop
+pass, from the start of the score up. Whatever asks for an item gets it
+(`item_for`, `symbol_at`, `symbol_items`: the missing ones are made then), so
+callers never see the difference; `filled` says whether all are made.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
+import time
 
 import shiboken6
-from PySide6.QtCore import QPointF, QRectF, Qt, Signal
+from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
 from PySide6.QtGui import QBrush, QColor, QFont, QPainter, QPainterPath, QPen
 from PySide6.QtWidgets import (
     QGraphicsEllipseItem,
@@ -32,6 +43,8 @@ from daskel_app.ui.staff.shapes import INK, paint_symbol
 SELECTION = QColor(30, 110, 230)
 CURSOR = QColor(220, 40, 40)
 HOLD_RADIUS = 3.0
+EAGER_MOVEMENTS = 400  # an editable scene of more movements makes its items in slices
+FILL_SLICE_SECONDS = 0.006  # the longest a slice of item-making holds the GUI thread
 
 
 class SymbolItem(QGraphicsItem):
@@ -41,9 +54,10 @@ class SymbolItem(QGraphicsItem):
         super().__init__()
         self.movement = movement
         self._left = L.is_left(movement.part)
-        self._rect = QRectF()
         self.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIsSelectable, True)
-        self.set_span(movement.start, movement.duration)
+        r = L.symbol_rect_at(movement.part, movement.start, movement.duration)
+        self.setPos(r.x(), r.y())  # not in a scene yet: no geometry change to announce
+        self._rect = QRectF(0.0, 0.0, r.width(), r.height())
 
     def set_span(self, start: float, duration: float) -> None:
         """Show the symbol at another start and duration (beats), e.g. while dragging."""
@@ -86,8 +100,23 @@ class StaffScene(QGraphicsScene):
         self._beats = 0.0
         self.setItemIndexMethod(QGraphicsScene.ItemIndexMethod.BspTreeIndex)
         self.setBackgroundBrush(QBrush(QColor(255, 255, 255)))
-        for m in score.movements:
-            self._add_item(m)
+        movements = score.movements  # by start
+        # the movements whose items are not made yet (lazy: see the module's text)
+        self._pending: set[Movement] = set()
+        self._queue: list[Movement] = []  # by start; the made ones are skipped
+        self._queue_starts: list[float] = []
+        self._next = 0  # the queue's first movement that may still be pending
+        self._fill_timer = QTimer(self)
+        self._fill_timer.setInterval(0)  # one slice per event-loop pass
+        self._fill_timer.timeout.connect(self._fill_slice)
+        if editable and len(movements) > EAGER_MOVEMENTS:
+            self._queue = movements
+            self._queue_starts = [m.start for m in movements]
+            self._pending = set(movements)
+            self._fill_timer.start()
+        else:
+            for m in movements:
+                self._add_item(m)
         for p in PARTS:
             if not p.is_support:
                 hold = QGraphicsEllipseItem(
@@ -108,6 +137,7 @@ class StaffScene(QGraphicsScene):
 
     def close(self) -> None:
         """Stop following the score (call before dropping the scene)."""
+        self._fill_timer.stop()
         try:
             self.score.remove_listener(self._on_change)
         except ValueError:
@@ -123,13 +153,65 @@ class StaffScene(QGraphicsScene):
         self._items[m] = item
         return item
 
+    @property
+    def filled(self) -> bool:
+        """Whether every movement's item is made."""
+        return not self._pending
+
     def item_for(self, m: Movement) -> SymbolItem | None:
+        if m in self._pending:
+            self._pending.discard(m)
+            return self._add_item(m)
         return self._items.get(m)
 
     def symbol_items(self) -> list[SymbolItem]:
+        self.fill()
         return list(self._items.values())
 
+    def fill(self) -> None:
+        """Make every item still missing, now."""
+        self._make(self._queue[self._next :])
+        self._finish_fill()
+
+    def make_items_in(self, rect: QRectF) -> None:
+        """Make now the missing items of the beats that `rect` (scene units) spans."""
+        if not self._pending:
+            return
+        # a symbol reaching into the rectangle from below starts at most this much lower
+        first = bisect.bisect_left(self._queue_starts, L.beat_of(rect.bottom()) - 8.0)
+        last = bisect.bisect_right(self._queue_starts, L.beat_of(rect.top()))
+        self._make(self._queue[max(first, self._next) : last])
+
+    def _make(self, movements: list[Movement]) -> None:
+        pending = self._pending
+        for m in movements:
+            if m in pending:
+                pending.discard(m)
+                self._add_item(m)
+
+    def _fill_slice(self) -> None:
+        """One slice of the lazy filling: the next items up the score, for at most
+        FILL_SLICE_SECONDS."""
+        end = time.perf_counter() + FILL_SLICE_SECONDS
+        queue, pending = self._queue, self._pending
+        i, n = self._next, len(queue)
+        while i < n:
+            stop = min(i + 32, n)
+            self._make(queue[i:stop])
+            i = stop
+            if time.perf_counter() > end:
+                break
+        self._next = i
+        if i >= n or not pending:
+            self._finish_fill()
+
+    def _finish_fill(self) -> None:
+        self._fill_timer.stop()
+        self._pending.clear()
+        self._queue, self._queue_starts, self._next = [], [], 0
+
     def symbol_at(self, pos: QPointF) -> SymbolItem | None:
+        self.make_items_in(QRectF(pos.x() - 1.0, pos.y() - 1.0, 2.0, 2.0))
         for item in self.items(pos):
             if isinstance(item, SymbolItem) and item.symbol_rect().adjusted(-1, -2, 1, 2).contains(
                 pos
@@ -146,7 +228,7 @@ class StaffScene(QGraphicsScene):
     def select_movements(self, movements: list[Movement]) -> None:
         self.clearSelection()
         for m in movements:
-            item = self._items.get(m)
+            item = self.item_for(m)
             if item is not None:
                 item.setSelected(True)
 
@@ -156,6 +238,7 @@ class StaffScene(QGraphicsScene):
             return
         selected = False
         if change.removed is not None:
+            self._pending.discard(change.removed)  # never made: nothing to remove
             item = self._items.pop(change.removed, None)
             if item is not None:
                 selected = item.isSelected()

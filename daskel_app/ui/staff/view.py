@@ -26,6 +26,7 @@ from PySide6.QtGui import (
     QKeySequence,
     QMouseEvent,
     QPainter,
+    QResizeEvent,
     QTransform,
     QUndoStack,
     QWheelEvent,
@@ -148,6 +149,20 @@ class StaffView(QGraphicsView):
         self.staff.selectionChanged.connect(self._scene_selection_changed)
         self.setScene(self.staff)
         self.scroll_to_beat(0.0)
+        self._make_shown_items()
+
+    def _make_shown_items(self) -> None:
+        """A long score's items are made lazily (StaffScene): those in view now."""
+        if self.staff is not None and not self.staff.filled:
+            self.staff.make_items_in(self.mapToScene(self.viewport().rect()).boundingRect())
+
+    def scrollContentsBy(self, dx: int, dy: int) -> None:
+        super().scrollContentsBy(dx, dy)
+        self._make_shown_items()
+
+    def resizeEvent(self, event: QResizeEvent) -> None:
+        super().resizeEvent(event)
+        self._make_shown_items()
 
     def _scene_selection_changed(self) -> None:
         if shiboken6.isValid(self) and shiboken6.isValid(self.staff):
@@ -186,6 +201,7 @@ class StaffView(QGraphicsView):
     def set_zoom(self, zoom: float) -> None:
         self._zoom = min(max(zoom, MIN_ZOOM), MAX_ZOOM)
         self.setTransform(QTransform.fromScale(self._zoom, self._zoom))
+        self._make_shown_items()
 
     def zoom_in(self) -> None:
         self.set_zoom(self._zoom * 1.25)
@@ -408,6 +424,7 @@ class StaffView(QGraphicsView):
     def _select_in(self, rect: QRectF, add: bool) -> None:
         if not add:
             self.staff.clearSelection()
+        self.staff.make_items_in(rect)
         for item in self.staff.items(rect):
             if isinstance(item, SymbolItem):
                 item.setSelected(True)

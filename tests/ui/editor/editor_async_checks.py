@@ -221,12 +221,28 @@ def test_a_long_score_is_solved_off_the_gui_thread(qtbot, qapp, monkeypatch, tmp
 
     path = tmp_path / "long.daskel.json"
     save_score(busy_score(0.5), path)  # 30 seconds, every column busy
+    from daskel_app.ui import live
+
     w = _window(qtbot, monkeypatch)  # the default switches
+    gate = threading.Event()
+    build_session = live.build_session
+
+    def held_build(*args, **kwargs):  # the opening solve waits in the worker
+        assert gate.wait(20)
+        return build_session(*args, **kwargs)
+
+    monkeypatch.setattr(live, "build_session", held_build)
     try:
         assert w.open_path(path, ask=False)
         assert w.shown is None and w.live.busy  # the opening solve is in the worker
         assert w.latency_label.text() == "Solving the dance…"
-        assert w.viewport.frame_count == 0  # no motion until the worker's solve comes
+        # no motion until the worker's solve comes: the old dancer goes at the next
+        # event-loop pass (its 3-D frame is not drawn with the new staff's first),
+        # the pass in which the solve starts
+        assert w.viewport.frame_count > 0  # the empty score's, still
+        qtbot.waitUntil(lambda: w.viewport.frame_count == 0)
+        assert w.shown is None and w.live.busy
+        gate.set()
         settle(qtbot, w)
         old = w.score.for_part("upper_arm_left")[3]
         push_edit(w.undo_stack, w.score, [old], [Movement(old.part, 4, old.start, 1.0)], "e")
@@ -234,6 +250,7 @@ def test_a_long_score_is_solved_off_the_gui_thread(qtbot, qapp, monkeypatch, tmp
         settle(qtbot, w)
         assert_shows_the_full_solve(w)
     finally:
+        gate.set()
         close(qtbot, w)
 
 
@@ -304,3 +321,82 @@ def qtbot_left():
     from PySide6.QtCore import Qt
 
     return Qt.MouseButton.LeftButton
+
+
+def test_a_long_score_file_is_read_in_a_worker_while_the_document_stays(
+    qtbot, window, monkeypatch, tmp_path
+):
+    from benchmarks.scores import busy_score
+    from daskel_app.notation import formats
+    from daskel_app.notation.formats import save_score
+    from daskel_app.ui.main_window import LARGE_SCORE_BYTES
+
+    path = tmp_path / "long.daskel.json"
+    save_score(busy_score(1.0), path)
+    assert path.stat().st_size > LARGE_SCORE_BYTES
+    reached, go = threading.Event(), threading.Event()
+    load_score = formats.load_score
+
+    def held_load(*args, **kwargs):
+        reached.set()
+        assert go.wait(20)
+        return load_score(*args, **kwargs)
+
+    monkeypatch.setattr(formats, "load_score", held_load)
+    score, title = window.score, window.windowTitle()
+    opened: list[bool] = []
+    window.documentReady.connect(lambda: opened.append(True))
+    assert window.open_path(path, ask=False)  # started
+    assert reached.wait(20)  # the file is read in the worker, held there
+    qtbot.wait(50)
+    assert window.score is score and window.windowTitle() == title and opened == []
+    go.set()
+    qtbot.waitUntil(lambda: bool(opened), timeout=20000)
+    assert window.path == path and window.score == load_score(path) and not window.modified
+    assert "long.daskel.json" in window.windowTitle()
+    staff = window.editor.view.staff
+    qtbot.waitUntil(lambda: staff.filled, timeout=20000)  # its items, a slice at a time
+    assert len(staff.symbol_items()) == len(window.score)
+    settle(qtbot, window)
+    assert_shows_the_full_solve(window)
+
+
+def test_a_bad_long_score_file_gets_the_error_and_the_document_stays(qtbot, window, tmp_path):
+    from daskel_app.ui.main_window import LARGE_SCORE_BYTES
+
+    path = tmp_path / "broken.daskel.json"
+    path.write_text('{"movements": [' + '{"part": "head", "code": 11},' * 4000)
+    assert path.stat().st_size > LARGE_SCORE_BYTES
+    score = window.score
+    assert window.open_path(path, ask=False)
+    qtbot.waitUntil(lambda: bool(window.errors), timeout=20000)
+    assert "broken.daskel.json" in window.errors[0]
+    assert window.score is score and window.path == CHA_CHA
+
+
+def test_a_closed_long_document_is_freed_by_reference_counting(qtbot, qapp, monkeypatch, tmp_path):
+    import gc
+    import weakref
+
+    from benchmarks.scores import busy_score
+    from daskel_app.notation.formats import save_score
+
+    path = tmp_path / "long.daskel.json"
+    save_score(busy_score(0.5), path)
+    w = _window(qtbot, monkeypatch)
+    try:
+        assert w.open_path(path, ask=False)
+        settle(qtbot, w)
+        state = w.live._state
+        gone = [weakref.ref(o) for o in (w.score, state.mirror, state.session, state)]
+        del state
+        gc.disable()  # the window never collects garbage: refcounting alone must free it
+        try:
+            w.new_document()
+            settle(qtbot, w)
+            qtbot.wait(50)  # the old staff is deleted later
+            assert [ref() for ref in gone] == [None] * len(gone)
+        finally:
+            gc.enable()
+    finally:
+        close(qtbot, w)

@@ -2,8 +2,9 @@
 subprocess on the xcb platform (see editor_checks.py for why).
 
 A crash is real here: this file, run as a script (`python recovery_checks.py
-score:PATH untitled motion:PATH`), is an editor started as the user starts it
-(`app.start_editor`), with one window per document named, an edit in each;
+score:PATH untitled motion:PATH notated:PATH`), is an editor started as the user
+starts it (`app.start_editor`), with one window per document named, an edit in
+each (but a `notated:` capture, opened and not edited);
 once every window has autosaved it prints AUTOSAVED and waits, and the check
 kills it with SIGKILL. The checks then start the editor again in this process
 (`start_editor`, as `daskel edit` does) and answer the recovery dialog from a
@@ -30,7 +31,7 @@ import time
 from pathlib import Path
 
 import pytest
-from PySide6.QtCore import QTimer
+from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import QApplication, QMessageBox
 
 from daskel_app.notation.formats import load_score
@@ -64,7 +65,7 @@ def crashing_editor(specs: list[str]) -> None:
     for i, spec in enumerate(specs):
         kind, _, path = spec.partition(":")
         w = start_editor(None, offer_recoveries=False) if i == 0 else new_window()
-        if kind in ("score", "motion"):
+        if kind in ("score", "motion", "notated"):
             ready = []
             w.documentReady.connect(lambda ready=ready: ready.append(1))
             assert w.open_path(path, ask=False)
@@ -72,7 +73,8 @@ def crashing_editor(specs: list[str]) -> None:
             while not ready and time.monotonic() < deadline:
                 app.processEvents()
                 time.sleep(0.01)
-        push_edit(w.undo_stack, w.score, [], edits_for(w.score), "Add")
+        if kind != "notated":  # a notated capture, not edited: its notation alone
+            push_edit(w.undo_stack, w.score, [], edits_for(w.score), "Add")
         windows.append(w)
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline and not all(
@@ -354,9 +356,85 @@ def test_a_notated_capture_comes_back_with_its_comparison(
     qtbot.waitUntil(lambda: w.capture is not None, timeout=30000)
     assert w.score == expected["motion"] and w.path is None and w.modified
     assert w.capture_path == documents["motion"]
+    # read and solved behind the progress dialog of a capture's opening, to its last stage
+    assert w._motion_progress.windowTitle() == f"Restore {NAMES['motion']}"
+    assert w._motion_progress.labelText() == "Comparing the capture with its notation…"
+    assert not w._motion_progress.isVisible()
     assert w.compare_dock.isVisible()
     qtbot.waitUntil(lambda: len(w.timeline.beats) > 0, timeout=30000)  # computed in a worker
     assert w.autosave.key == crashed["keys"]["motion"]  # it goes on in the same file
+
+
+def test_restoring_a_capture_shows_its_progress_and_cancel_keeps_the_notation(
+    qtbot, crashed, documents, expected, answers, monkeypatch
+):
+    import threading
+
+    from PySide6.QtWidgets import QPushButton
+
+    from daskel_app.skeleton import bvh
+    from daskel_app.ui.app import start_editor
+
+    reached, go = threading.Event(), threading.Event()
+    read_bvh = bvh.read_bvh
+
+    def held_read(*args, **kwargs):  # the capture is read in the worker, held here
+        reached.set()
+        assert go.wait(20)
+        return read_bvh(*args, **kwargs)
+
+    monkeypatch.setattr(bvh, "read_bvh", held_read)
+
+    def act(dialog):
+        for row, entry in enumerate(dialog.entries):
+            dialog.choose(row, entry.key == crashed["keys"]["motion"])
+        dialog.ok_button.click()
+
+    answer_dialog(act)
+    ready = []
+    w = start_editor(None)
+    w.documentReady.connect(lambda: ready.append(True))
+    assert reached.wait(20)
+    progress = w._motion_progress
+    assert progress.windowTitle() == f"Restore {NAMES['motion']}"
+    qtbot.waitUntil(lambda: progress.labelText() == "Reading capture.bvh again…")
+    progress.show()  # (it shows itself after 300 ms)
+    qtbot.waitExposed(progress)
+    shots = os.environ.get("DASKEL_RECOVERY_SHOTS")
+    if shots:
+        w.grab().save(str(Path(shots) / "restore-progress-window.png"))
+        progress.grab().save(str(Path(shots) / "restore-progress.png"))
+    assert not restored(w) and len(w.score) == 0  # nothing shown until it is ready
+    qtbot.mouseClick(progress.findChild(QPushButton), Qt.MouseButton.LeftButton)
+    go.set()
+    qtbot.waitUntil(lambda: bool(ready), timeout=30000)
+    assert not progress.isVisible()
+    # the notation is restored all the same, without its comparison, still recoverable
+    assert w.score == expected["motion"] and w.modified and w.capture is None
+    assert "cancelled" in w.statusBar().currentMessage()
+    assert w.autosave.key == crashed["keys"]["motion"] and restored(w)
+    assert not w.compare_dock.isVisible() and not answers["errors"]
+
+
+def test_a_notated_capture_is_autosaved_before_any_edit(qtbot, home, documents):
+    p, report = start_crashing_editor(home, f"notated:{documents['motion']}")
+    kill(p)
+    (key,) = report["keys"]
+    assert recovery_files() == [f"{key}.daskel.json"]
+    from daskel_app import api
+
+    notation = api.motion_to_score(api.load_motion(documents["motion"]))  # here, independently
+    if not notation.title or notation.title == "Untitled":
+        notation.title = documents["motion"].stem
+    saved = load_score(recovery_folder() / f"{key}.daskel.json")
+    assert (saved.title, saved.tempo_bpm, list(saved)) == (
+        notation.title,
+        notation.tempo_bpm,
+        list(notation),
+    )
+    assert saved == notation
+    about = json.loads((recovery_folder() / f"{key}.about.json").read_text())
+    assert about == {"document": None, "capture": str(documents["motion"])}
 
 
 def test_a_notated_capture_whose_file_is_gone_comes_back_without_it(

@@ -22,6 +22,9 @@ NAMES = [
     "test_a_long_score_is_solved_off_the_gui_thread",
     "test_a_short_score_is_solved_at_once",
     "test_cancelling_a_motion_open_stops_the_work_and_keeps_the_document",
+    "test_a_long_score_file_is_read_in_a_worker_while_the_document_stays",
+    "test_a_bad_long_score_file_gets_the_error_and_the_document_stays",
+    "test_a_closed_long_document_is_freed_by_reference_counting",
 ]
 
 

@@ -21,6 +21,8 @@ NAMES = [
     "test_the_next_start_offers_every_recovery_a_crash_left",
     "test_a_restored_score_leaves_its_file_untouched_until_saved",
     "test_a_notated_capture_comes_back_with_its_comparison",
+    "test_restoring_a_capture_shows_its_progress_and_cancel_keeps_the_notation",
+    "test_a_notated_capture_is_autosaved_before_any_edit",
     "test_a_notated_capture_whose_file_is_gone_comes_back_without_it",
     "test_an_untitled_document_killed_after_edits_is_restored_with_its_movements",
     "test_a_file_named_at_start_opens_in_the_first_window_and_restored_ones_in_others",
