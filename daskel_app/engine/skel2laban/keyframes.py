@@ -44,15 +44,20 @@ def motion_energy(joints: np.ndarray, fps: float) -> np.ndarray:
     return accel - speed
 
 
-def beat_frames(paths: np.ndarray, energy: np.ndarray, fps: float, bpm: float) -> np.ndarray:
+PathGroup = tuple[np.ndarray, np.ndarray | None]
+
+
+def beat_frames(
+    paths: np.ndarray | list[PathGroup], energy: np.ndarray, fps: float, bpm: float
+) -> np.ndarray:
     """Keyframes `(K,)` float frames at `bpm`: every beat from the motion's phase
     through the last frame; frame 0 is a keyframe too.
 
-    The phase is found in two steps: the paths `(frames, ...)` give it to about a
-    frame in a way that noise does not shake (`beat_phase`); the energy
+    The phase is found in two steps: the paths (see `phase_residuals`) give it to
+    about a frame in a way that noise does not shake (`beat_phase`); the energy
     `(frames,)` then places it on the frame, within PHASE_WINDOW of that, where
     the motion turns most sharply."""
-    n = paths.shape[0]
+    n = energy.shape[0]
     period = 60.0 / bpm * fps
     if n < 2:
         return np.zeros(1)
@@ -71,22 +76,52 @@ def beat_frames(paths: np.ndarray, energy: np.ndarray, fps: float, bpm: float) -
     return keys
 
 
-def beat_phase(paths: np.ndarray, period: float) -> float:
+def beat_phase(paths: np.ndarray | list[PathGroup], period: float) -> float:
     """The frame, in `[0, period)`, where beat 0 falls: the phase whose beats
-    best explain the paths `(frames, ...)` (any coordinates) as straight moves from
-    beat to beat (the least squares residual of a piecewise-linear fit with
-    breaks on the beats). Movements end on their beat (performing time), so
-    the paths turn there. Noise on the paths adds about the same residual to
-    every phase, so the choice stands up to it, where the peaks of an energy
-    of accelerations do not (accelerations amplify noise)."""
-    n = paths.shape[0]
-    flat = paths.reshape(n, -1)
-    flat = flat - flat.mean(axis=0)
+    best explain the paths as straight moves from beat to beat
+    (`phase_residuals`), refined between frames to the vertex of the parabola
+    through the best and its neighbours."""
+    phases, residuals = phase_residuals(paths, period)
+    return _vertex(phases, residuals, period)
+
+
+def _vertex(phases: np.ndarray, residuals: np.ndarray, period: float) -> float:
+    best = int(np.argmin(residuals))
+    if phases.size < 3:
+        return float(phases[best])
+    # the phases go round: the last frame of a beat is next to the first
+    before, here, after = residuals[[best - 1, best, (best + 1) % phases.size]]
+    curve = before - 2.0 * here + after
+    shift = 0.5 * (before - after) / curve if curve > 0 else 0.0
+    return float((phases[best] + np.clip(shift, -0.5, 0.5)) % period)
+
+
+def phase_residuals(
+    paths: np.ndarray | list[PathGroup], period: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate phases `(P,)` (one per frame of a beat) and the least squares
+    residual `(P,)` of a piecewise-linear fit of the paths with breaks on the
+    beats of each. Movements end on their beat (performing time), so the paths
+    turn there. Noise on the paths adds about the same residual to every phase,
+    so the choice stands up to it, where the peaks of an energy of
+    accelerations do not (accelerations amplify noise).
+
+    paths: `(frames, ...)` (any coordinates), or groups of paths
+    `(frames, D)` each with the weight `(frames,)` of every frame in the fit
+    (None: all 1), as for a leg that counts only while it gestures."""
+    groups = [(paths, None)] if isinstance(paths, np.ndarray) else list(paths)
+    n = groups[0][0].shape[0]
     phases = np.arange(max(int(np.ceil(period)), 1), dtype=float)
     phases = phases[phases < period - 1e-9]
-    total = float(np.sum(flat * flat))
-    residuals = np.empty(phases.size)
-    sums = _Sums(flat)
+    sums = []
+    for values, weight in groups:
+        w = np.ones(n) if weight is None else np.asarray(weight, dtype=float)
+        if not w.any():
+            continue
+        flat = values.reshape(n, -1)
+        flat = flat - np.average(flat, axis=0, weights=w)
+        sums.append(_Sums(flat, w))
+    residuals = np.zeros(phases.size)
     for c, phase in enumerate(phases):  # one candidate per frame of one beat: a short loop
         knots = np.arange(phase, n - 1, period)
         if knots.size == 0 or knots[0] > 0.5:
@@ -95,47 +130,43 @@ def beat_phase(paths: np.ndarray, period: float) -> float:
             knots = np.concatenate([knots, [n - 1.0]])
         else:
             knots[-1] = n - 1.0
-        residuals[c] = total - sums.explained(knots)
-    best = int(np.argmin(residuals))
-    if phases.size < 3:
-        return float(phases[best])
-    # between frames: the vertex of the parabola through the best and its neighbours
-    # (the phases go round: the last frame of a beat is next to the first)
-    before, here, after = residuals[[best - 1, best, (best + 1) % phases.size]]
-    curve = before - 2.0 * here + after
-    shift = 0.5 * (before - after) / curve if curve > 0 else 0.0
-    return float((phases[best] + np.clip(shift, -0.5, 0.5)) % period)
+        residuals[c] = sum(s.total - s.explained(knots) for s in sums)
+    return phases, residuals
 
 
 class _Sums:
-    """Prefix sums of paths `(frames, D)` and of the frame times them, so that a
-    piecewise-linear fit costs a sum per piece instead of one per frame."""
+    """Prefix sums of paths `(frames, D)`, weighted per frame `(frames,)`, and of
+    the frame times them, so that a piecewise-linear fit costs a sum per piece
+    instead of one per frame."""
 
-    def __init__(self, flat: np.ndarray) -> None:
+    def __init__(self, flat: np.ndarray, weight: np.ndarray) -> None:
         n = flat.shape[0]
         self.n = n
         self.t = np.arange(n, dtype=float)
+        wf = weight[:, None] * flat
+        self.total = float(np.sum(wf * flat))
         self.y = np.zeros((n + 1, flat.shape[1]))
-        np.cumsum(flat, axis=0, out=self.y[1:])
+        np.cumsum(wf, axis=0, out=self.y[1:])
         self.ty = np.zeros_like(self.y)
-        np.cumsum(self.t[:, None] * flat, axis=0, out=self.ty[1:])
-        self.c = np.concatenate([[0.0], np.cumsum(self.t)])
-        self.cc = np.concatenate([[0.0], np.cumsum(self.t * self.t)])
+        np.cumsum(self.t[:, None] * wf, axis=0, out=self.ty[1:])
+        self.w = np.concatenate([[0.0], np.cumsum(weight)])
+        self.c = np.concatenate([[0.0], np.cumsum(weight * self.t)])
+        self.cc = np.concatenate([[0.0], np.cumsum(weight * self.t * self.t)])
 
     def explained(self, knots: np.ndarray) -> float:
-        """How much of `sum(flat**2)` the least-squares piecewise-linear fit with
-        breaks at `knots` (increasing float frames from 0 to the last) explains:
-        `rhs · coef` of its normal equations, tridiagonal for the hat basis. A
-        frame at `knots[k] <= t < knots[k + 1]` weighs `w` on knot k + 1 and
-        `1 - w` on knot k, `w = (t - knots[k]) / (knots[k + 1] - knots[k])`."""
+        """How much of the weighted `sum(flat**2)` the weighted least-squares
+        piecewise-linear fit with breaks at `knots` (increasing float frames from
+        0 to the last) explains: `rhs · coef` of its normal equations, tridiagonal
+        for the hat basis. A frame at `knots[k] <= t < knots[k + 1]` weighs `u` on
+        knot k + 1 and `1 - u` on knot k, `u = (t - knots[k]) / (knots[k + 1] - knots[k])`."""
         m = knots.size
         bounds = np.searchsorted(self.t, knots[:-1], side="left")
         bounds = np.append(bounds, self.n)
         lo, hi = bounds[:-1], bounds[1:]
         start, length = knots[:-1], np.diff(knots)
-        y = self.y[hi] - self.y[lo]  # per piece: sum of the paths
+        y = self.y[hi] - self.y[lo]  # per piece: weighted sum of the paths
         ty = self.ty[hi] - self.ty[lo]  # and of frame × path
-        count = (hi - lo).astype(float)
+        count = self.w[hi] - self.w[lo]
         t1 = self.c[hi] - self.c[lo]
         t2 = self.cc[hi] - self.cc[lo]
         wy = (ty - start[:, None] * y) / length[:, None]

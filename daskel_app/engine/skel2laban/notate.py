@@ -40,7 +40,13 @@ from daskel_app.engine.skel2laban.quantize import (
     turn_codes,
     turn_steps_of,
 )
-from daskel_app.engine.skel2laban.supports import PLACE_RADIUS, TRAVEL, read_feet
+from daskel_app.engine.skel2laban.supports import (
+    PLACE_RADIUS,
+    TRAVEL,
+    FeetState,
+    read_feet,
+    swing_frames,
+)
 from daskel_app.errors import DaskelError
 from daskel_app.notation.parts import part
 from daskel_app.notation.score import Movement, Score
@@ -126,17 +132,20 @@ def _snap(beats: np.ndarray) -> np.ndarray:
 
 
 def keyframes_of(
-    sig: BodySignals, smooth: BodySignals, bpm: float | None
+    sig: BodySignals, smooth: BodySignals, bpm: float | None, feet: FeetState | None = None
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Keyframes `(K,)` int frames, their beats `(K,)` and the tempo in bpm.
 
     At a tempo the phase is read from the smoothed signals `smooth`; without
-    one, the energy's peaks are found on the raw ones (it smooths them itself)."""
+    one, the energy's peaks are found on the raw ones (it smooths them itself).
+    feet: `read_feet` of `smooth` (read here when None)."""
     n = sig.frame_count
     if bpm is not None:
         period = 60.0 / bpm * sig.fps
         energy = motion_energy(sig.joints, sig.fps)
-        keys = beat_frames(_phase_paths(smooth), energy, sig.fps, bpm)
+        if feet is None:
+            feet = read_feet(smooth, smooth.rest_heights)
+        keys = beat_frames(_phase_paths(smooth, feet), energy, sig.fps, bpm)
         frames = np.clip(np.round(keys).astype(int), 0, n - 1)
         beats = _snap(keys / period)
         keep = np.concatenate([[True], np.diff(frames) > 0])
@@ -151,16 +160,27 @@ def keyframes_of(
     return frames, _snap(frames / period), tempo
 
 
-def _phase_paths(sig: BodySignals) -> np.ndarray:
-    """What the beats' phase is read from `(frames, P)`: every part's direction
-    (unit vectors: a part turns through as much of these whatever its length),
-    its twist (radians: a turn about its own line changes no direction), and the
-    feet and the pelvis, in metres (they travel about a metre a second)."""
-    units = [_unit(v) for v in sig.lines.values()]
-    feet = [x for f in sig.feet.values() for x in (f.ankle, f.toe)]
-    columns = [np.concatenate([*units, *feet, sig.pelvis], axis=1)]
+def _phase_paths(sig: BodySignals, feet: FeetState) -> list:
+    """What the beats' phase is read from: groups of paths `(frames, P)` with the
+    weight `(frames,)` of each frame (None: all). Every part's direction (unit
+    vectors: a part turns through as much of these whatever its length), its
+    twist (radians: a turn about its own line changes no direction), the feet
+    and the pelvis, in metres (they travel about a metre a second); a leg's
+    directions and its foot not while that foot swings into a step
+    (`swing_frames`): the swing runs from the foot's lift to its landing, not to
+    a beat, while the weight, which the planted legs follow, arrives on it."""
+    legs = {s: ("leg_" + s, "lower_leg_" + s) for s in SIDES}
+    leg_parts = {p for pair in legs.values() for p in pair}
+    units = [_unit(v) for p, v in sig.lines.items() if p not in leg_parts]
+    columns = [np.concatenate([*units, sig.pelvis], axis=1)]
     columns += [np.nan_to_num(t)[:, None] for t in sig.twists.values()]
-    return np.concatenate(columns, axis=1)
+    groups = [(np.concatenate(columns, axis=1), None)]
+    swinging = swing_frames(sig, feet)
+    for s in SIDES:
+        f = sig.feet[s]
+        leg = [_unit(sig.lines[p]) for p in legs[s] if p in sig.lines]
+        groups.append((np.concatenate([*leg, f.ankle, f.toe], axis=1), ~swinging[s]))
+    return groups
 
 
 def motion_to_score(
@@ -195,13 +215,14 @@ def motion_to_score(
     if frame == "facing":
         sig.torso = None
     smooth = sig.smoothed(SMOOTH_SECONDS * sig.fps)
-    frames, beats, tempo = keyframes_of(sig, smooth, bpm)
+    feet = read_feet(smooth, smooth.rest_heights)
+    frames, beats, tempo = keyframes_of(sig, smooth, bpm, feet)
     if frames.size < 2:
         raise DaskelError("the motion is too short for one beat")
     report(0.6)
     writer = _Writer(beats)
     start = _notate_gestures(sig, frames, writer, lambda f: report(0.6 + 0.3 * f))
-    support_start = _notate_supports(smooth, frames, writer)
+    support_start = _notate_supports(smooth, frames, writer, feet)
     report(0.95)
     start.update(support_start)
     score = Score(title, tempo, 4, starting_position=start)
@@ -426,8 +447,11 @@ def _weight_moved(feet, frames: np.ndarray) -> np.ndarray:
     return moved
 
 
-def _notate_supports(sig: BodySignals, frames: np.ndarray, w: _Writer) -> dict[str, int]:
-    feet = read_feet(sig, sig.rest_heights)
+def _notate_supports(
+    sig: BodySignals, frames: np.ndarray, w: _Writer, feet: FeetState | None = None
+) -> dict[str, int]:
+    if feet is None:
+        feet = read_feet(sig, sig.rest_heights)
     k = frames.size
     n = sig.frame_count
     seg, inside = _segments(frames, n)

@@ -6,7 +6,9 @@ slide faster than CONTACT_SPEED. It carries weight where the pelvis stands over
 it (or between both feet on the floor). The step direction is the travel of
 the body's centre (the point over which the pelvis stands on both feet),
 estimated from the feet that carry weight, in the body-facing frame; the level
-is low where the knee bends (plié), high where the heel is raised (relevé).
+is high where the heel is raised (relevé), low where the supporting leg is
+shorter, hip to ankle, than the stance needs (plié: the other foot on the floor
+may hold the hip down on straight legs).
 """
 
 from __future__ import annotations
@@ -25,7 +27,13 @@ CONTACT_SPEED = 0.6  # metres per second, horizontal
 SPEED_SMOOTH_SECONDS = 0.05  # Gaussian σ on the foot paths before their speed
 WEIGHT_MARGIN = 0.05  # metres: both feet carry weight where the pelvis is about as near each
 RELEVE_RAISE = 0.03  # metres the ankle rises above standing: high
-PLIE_BEND = np.radians(35.0)  # knee bend: low
+# A plié shortens the leg (hip to ankle) by at least this share of its straight
+# length: a knee bent about 50° (Laban2Skel's PLIE_DEPTH makes about 12.5%). A
+# supporting leg is low where it is shortened more than half-way from as
+# straight as the stance lets it be to that, and by PLIE_MARGIN more than the
+# stance needs at least; a standing leg is within 1%.
+PLIE_SHORTENING = 0.10
+PLIE_MARGIN = 0.02
 PLACE_RADIUS = 0.07  # metres of travel under which a step is in place
 TRAVEL = 0.04  # metres the pelvis moves for a weight transfer
 
@@ -46,6 +54,39 @@ class FeetState:
 def _unit(v: np.ndarray) -> np.ndarray:
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     return np.divide(v, n, out=np.zeros_like(v), where=n > 1e-12)
+
+
+def leg_shortening(foot, rise: np.ndarray | float = 0.0) -> np.ndarray:
+    """How much nearer the hip is to the ankle than the straight leg's length,
+    as a share of that length `(frames,)`: 0 straight, about PLIE_SHORTENING in a
+    plié; with the hip raised by `rise` metres `(frames,)` (no less than 0: a leg
+    straightens no further). A knee angle says the same, but near straight a few
+    millimetres of the hip's height swing it by tens of degrees."""
+    length = np.linalg.norm(foot.knee - foot.hip, axis=1) + np.linalg.norm(
+        foot.ankle - foot.knee, axis=1
+    )
+    d = foot.hip - foot.ankle
+    reach = np.hypot(np.hypot(d[:, 0], d[:, 2]), d[:, 1] + rise)
+    return np.maximum(1.0 - reach / np.maximum(length, 1e-9), 0.0)
+
+
+def _room(foot) -> np.ndarray:
+    """How far `(frames,)` metres the hip could rise before this leg is straight,
+    its foot staying where it touches the floor: as it is, or risen onto its
+    ball (the ankle straight above the ball), whichever lets the hip higher.
+    The room a stance leaves the other, supporting, leg: a foot left far away
+    on the floor holds the pelvis down on straight legs."""
+    length = np.linalg.norm(foot.knee - foot.hip, axis=1) + np.linalg.norm(
+        foot.ankle - foot.knee, axis=1
+    )
+    on_ball = foot.toe + np.linalg.norm(foot.ankle - foot.toe, axis=1)[:, None] * [0.0, 1.0, 0.0]
+    best = np.full(length.shape, -np.inf)
+    for ankle in (foot.ankle, on_ball):
+        d = foot.hip - ankle
+        flat = np.hypot(d[:, 0], d[:, 2])
+        height = np.sqrt(np.maximum(length * length - flat * flat, 0.0))
+        best = np.maximum(best, np.where(flat < length, ankle[:, 1] + height, -np.inf))
+    return best - foot.hip[:, 1]
 
 
 def _uncrossed(feet, estimates: dict, c: np.ndarray, sn: np.ndarray) -> dict:
@@ -118,13 +159,14 @@ def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | N
             speed = np.minimum(*speeds)
         contact[s] = near & (speed < CONTACT_SPEED)
         near_floor[s] = near
-        thigh = _unit(f.knee - f.hip)
-        shin = _unit(f.ankle - f.knee)
-        bend = np.arccos(np.clip(np.sum(thigh * shin, axis=1), -1.0, 1.0))
-        lv = np.ones(f.ankle.shape[0], dtype=int)
-        lv = np.where(bend > PLIE_BEND, 2, lv)
-        lv = np.where(raise_ankle > RELEVE_RAISE, 0, lv)
-        level[s] = lv
+        level[s] = np.where(raise_ankle > RELEVE_RAISE, 0, 1)
+    for s in SIDES:
+        other = "right" if s == "left" else "left"
+        room = np.where(contact[other], _room(feet[other]), np.inf)
+        bent = leg_shortening(feet[s])
+        needed = leg_shortening(feet[s], np.maximum(room, 0.0))
+        limit = np.maximum(0.5 * (needed + PLIE_SHORTENING), needed + PLIE_MARGIN)
+        level[s] = np.where((level[s] == 1) & (bent > limit), 2, level[s])
     ground = sig.pelvis * np.array([1.0, 0.0, 1.0])
     # where each ball stands from the centre, body-facing, read off the first frame
     offsets = {
@@ -156,3 +198,28 @@ def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | N
         ground,
     )
     return FeetState(contact, near_floor, weight, level, centre, ground, estimates)
+
+
+def swing_frames(sig: BodySignals, feet: FeetState) -> dict[str, np.ndarray]:
+    """Per side, `(frames,)` bool: the frames where that foot swings into a step,
+    i.e. it is off the floor in a lift that comes down more than PLACE_RADIUS
+    from where it left the floor, or while the pelvis travels more than TRAVEL
+    over the floor (the weight goes somewhere: a step in place, a weight
+    transfer). Not a leg gesture (a lift that comes down where it rose, the
+    body staying) and not a lift that never comes down."""
+    out = {}
+    n = sig.frame_count
+    for s in SIDES:
+        off = ~feet.contact[s]
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], off.astype(np.int8), [0]])))
+        mask = np.zeros(n, dtype=bool)
+        ball = sig.feet[s].toe * [1.0, 0.0, 1.0]
+        for a, b in zip(edges[::2], edges[1::2], strict=True):  # lifts, not frames
+            if b >= n:
+                continue
+            lift = max(a - 1, 0)
+            moved = np.linalg.norm(ball[b] - ball[lift]) > PLACE_RADIUS
+            travelled = np.linalg.norm(feet.ground[b] - feet.ground[lift]) > TRAVEL
+            mask[a:b] = moved or travelled
+        out[s] = mask
+    return out
