@@ -381,13 +381,19 @@ def interpolate_keyframes(
     return out
 
 
+SLERP_BLOCK_FRAMES = 256
+
+
 def slerp_joints(key_beats: np.ndarray, quats: np.ndarray, beats: np.ndarray) -> np.ndarray:
     """scipy's Slerp of every joint at once: quaternions `(n, J, 4)` at `beats`
     `(n,)` (within the keys) between keyframes `(K, J, 4)` at `key_beats` `(K,)`.
 
     The same steps as `Slerp(key_beats, Rotation.from_quat(quats[:, j]))(beats)`
     for each joint j, on one stack of all joints (a Slerp per joint costs scipy's
-    call overhead J times over)."""
+    call overhead J times over). The frames go through scipy in blocks of
+    SLERP_BLOCK_FRAMES: one call over a long score's every frame and joint would
+    hold the GIL for tens of milliseconds, and the editor's GUI thread waits on it
+    while a worker solves."""
     n_keys, n_joints = quats.shape[:2]
     rots = Rotation.from_quat(quats[:-1].reshape(-1, 4))
     rotvecs = (rots.inv() * Rotation.from_quat(quats[1:].reshape(-1, 4))).as_rotvec()
@@ -396,9 +402,13 @@ def slerp_joints(key_beats: np.ndarray, quats: np.ndarray, beats: np.ndarray) ->
     if np.any((ind < 0) | (ind > n_keys - 2)):
         raise ValueError("beats outside the keyframes")
     alpha = (beats - key_beats[ind]) / np.diff(key_beats)[ind]
-    rows = (ind[:, None] * n_joints + np.arange(n_joints)).ravel()
-    step = Rotation.from_rotvec(rotvecs[rows] * np.repeat(alpha, n_joints)[:, None])
-    return (rots[rows] * step).as_quat().reshape(beats.size, n_joints, 4)
+    out = np.empty((beats.size, n_joints, 4))
+    for a in range(0, beats.size, SLERP_BLOCK_FRAMES):  # blocks of frames, not frames
+        b = min(a + SLERP_BLOCK_FRAMES, beats.size)
+        rows = (ind[a:b, None] * n_joints + np.arange(n_joints)).ravel()
+        step = Rotation.from_rotvec(rotvecs[rows] * np.repeat(alpha[a:b], n_joints)[:, None])
+        out[a:b] = (rots[rows] * step).as_quat().reshape(b - a, n_joints, 4)
+    return out
 
 
 def frame_beats(score: Score, fps: float) -> np.ndarray:
