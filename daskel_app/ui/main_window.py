@@ -231,17 +231,17 @@ class MainWindow(QMainWindow):
         self.transport.positionChanged.connect(lambda beat: self.seek(beat, source="transport"))
         self.viewport.frameRendered.connect(self._frame_rendered)
 
-        self._set_document(self.score, None)
-        self.resizeDocks([self.viewport_dock], [470], Qt.Orientation.Horizontal)
-        self.resizeDocks(
-            [self.viewport_dock, self.lsystem_dock], [500, 250], Qt.Orientation.Vertical
-        )
         # the staff gets the width its columns need, the dancer the rest (fit_staff_width)
         self._fit_timer = QTimer(self)
         self._fit_timer.setSingleShot(True)
         self._fit_timer.timeout.connect(self.fit_staff_width)
         self.viewport_dock.dockLocationChanged.connect(self._fit_timer.start)
         self.viewport_dock.topLevelChanged.connect(self._fit_timer.start)
+        self._set_document(self.score, None)
+        self.resizeDocks([self.viewport_dock], [470], Qt.Orientation.Horizontal)
+        self.resizeDocks(
+            [self.viewport_dock, self.lsystem_dock], [500, 250], Qt.Orientation.Vertical
+        )
         # a staff that fits starts at the view's left edge (centred, Qt's computation of
         # the indent can be off by half a scroll bar and cut the right margin)
         self.editor.view.setAlignment(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignVCenter)
@@ -364,6 +364,7 @@ class MainWindow(QMainWindow):
         self.undo_stack.setClean()
         self.editor.set_score(score)
         self.lsystem_dock.set_score(score)
+        self._fit_timer.start()  # another score may need another width
         bar = self.editor.view.horizontalScrollBar()
         bar.setValue(bar.minimum())  # the staff's left margin: measure numbers, cursor handle
         self.shown = None
@@ -957,6 +958,7 @@ class MainWindow(QMainWindow):
             self.timeline.beatChosen.connect(lambda beat: self.seek(beat, source="timeline"))
             self.compare_dock.setWidget(self.timeline)
         self.compare_dock.show()
+        self._fit_timer.start()  # a shorter staff view may now need its scroll bar
 
     def _update_comparison(self) -> None:
         """The per-beat difference of the capture and the shown motion, computed in a
