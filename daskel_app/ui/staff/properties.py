@@ -57,6 +57,11 @@ class MovementPanel(QWidget):
             self.code_box.setCurrentIndex(self.code_box.findData(m.code))
             self.start_box.setValue(m.start)
             self.duration_box.setValue(m.duration)
+        else:  # blank, not the last movement's (or a made-up) part, symbol and times
+            self.part_box.setCurrentIndex(-1)
+            self.code_box.setCurrentIndex(-1)
+            self.start_box.clear()
+            self.duration_box.clear()
         for box in boxes:
             box.blockSignals(False)
 
