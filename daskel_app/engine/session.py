@@ -633,14 +633,24 @@ def _flight_changes(old: list, new: list) -> list:
     return [f for f in old if f not in new] + [f for f in new if f not in old]
 
 
+_ROWS: dict[int, tuple] = {}  # id of a plan's foot arrays → (those arrays, their rows)
+
+
 def _foot_rows(plan: FootstepPlan, side: str) -> tuple[np.ndarray, np.ndarray]:
-    """A foot's segments as rows: what must match exactly, and where they are."""
+    """A foot's segments as rows: what must match exactly, and where they are
+    (made once per plan: each plan is compared as the new one, then the old)."""
     seg = foot_arrays(plan, side)
+    hit = _ROWS.get(id(seg))
+    if hit is not None and hit[0] is seg:
+        return hit[1]
     exact = np.column_stack(
         [seg["kind"], seg["t0"], seg["t1"], seg["yaw0"], seg["yaw1"]]
         + [seg["releve0"], seg["releve1"], seg["lift"], seg["bow"]]
     )
     where = np.hstack([seg["p0"], seg["p1"]])
+    if len(_ROWS) >= 8:
+        _ROWS.clear()
+    _ROWS[id(seg)] = (seg, (exact, where))  # holding the arrays keeps their id unique
     return exact, where
 
 

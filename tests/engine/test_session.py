@@ -1,5 +1,6 @@
 """The live session re-solves only what an edit touches, and equals a full solve."""
 
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -7,6 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from daskel_app.engine.laban2skel.footsteps import FootSegment, plan_footsteps
 from daskel_app.engine.laban2skel.solve import score_to_motion
 from daskel_app.engine.session import LiveSession
 from daskel_app.errors import ScoreError
@@ -255,3 +257,28 @@ def test_a_moved_support_that_cuts_a_leg_gesture_short_equals_a_full_solve():
     session.update()
     assert session.last_report.keyframes_solved > 0
     assert_same_motion(session.motion, score_to_motion(score))
+
+
+def test_the_steps_taken_over_after_support_edits_are_those_of_a_fresh_plan():
+    # after an edited support the planner takes the later foot segments over
+    # from the last plan, moved along the floor (without copying them): every
+    # field of every segment, read as any caller reads it, is a fresh plan's
+    score = _busy(40, seed=5)
+    session = LiveSession(score)
+    rng = np.random.default_rng(6)
+    names = [f.name for f in fields(FootSegment)]
+    for i in range(6):
+        column = score.for_part(("support_left", "support_right")[i % 2])
+        m = column[int(rng.integers(2, len(column) - 2))]
+        score.change_code(m, int(rng.choice([c for c in (11, 12, 18, 20, 2) if c != m.code])))
+        session.update()
+        fresh = plan_footsteps(score, session.rig)
+        for side, segments in fresh.feet.items():
+            got = session.plan.feet[side]
+            assert len(got) == len(segments)
+            for a, b in zip(got, segments, strict=True):
+                assert a.kind == b.kind
+                for name in names:
+                    if name != "kind":
+                        assert np.shape(getattr(a, name)) == np.shape(getattr(b, name))
+                        np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-9)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from operator import attrgetter
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
@@ -222,7 +223,7 @@ class _Planner:
     def _groups(self) -> list[list[Movement]]:
         moves = sorted(
             self.score.for_part("support_left") + self.score.for_part("support_right"),
-            key=lambda m: (m.start, m.part),
+            key=attrgetter("start", "part"),
         )
         groups = []
         i = 0
@@ -692,19 +693,62 @@ def _moved_segments(segments: list[FootSegment], d: np.ndarray) -> list[FootSegm
     """Copies of foot segments moved by `d` `(3,)` metres along the floor."""
     if not segments:
         return []
-    p0 = np.array([g.p0 for g in segments]) + d
-    p1 = np.array([g.p1 for g in segments]) + d
-    out = []
-    for g, a, b in zip(segments, p0, p1, strict=True):
-        moved = FootSegment.__new__(FootSegment)  # a copy, without copy.copy's overhead
-        moved.__dict__.update(g.__dict__)
-        moved.p0, moved.p1 = a, b
-        out.append(moved)
+    p0 = list(np.array([g.p0 for g in segments]) + d)
+    p1 = list(np.array([g.p1 for g in segments]) + d)
+    new = FootSegment.__new__
+    out = [new(FootSegment) for _ in segments]  # copies, without copy.copy's overhead
+    for moved, g, a, b in zip(out, segments, p0, p1, strict=True):
+        fields = g._src.__dict__ if type(g) is _MovedSegment else g.__dict__
+        moved.__dict__ = dict(fields, p0=a, p1=b)
     return out
 
 
 def _sizes(plan: FootstepPlan) -> list[int]:
     return [len(getattr(plan, n)) for n in _LISTS] + [len(plan.feet[s]) for s in SIDES]
+
+
+class _MovedSegment(FootSegment):
+    """A foot segment of the last plan moved along the floor, made without
+    copying it: its ground points are rows of the new plan's foot arrays
+    (`_Replay.splice_feet` fills `box` with them), the rest is the original's."""
+
+    def __init__(self, src: FootSegment, box: dict, row: int):  # noqa: D107
+        self._src, self._box, self._row = src, box, row
+
+    @staticmethod
+    def many(segments: list[FootSegment], box: dict) -> list[_MovedSegment]:
+        """Segments[i] moved, its ground points row i of `box`'s arrays."""
+        new = _MovedSegment.__new__  # without __init__'s call per segment
+        out = [new(_MovedSegment) for _ in segments]
+        for i, (m, g) in enumerate(zip(out, segments, strict=True)):
+            m.__dict__ = {"_src": g._src if type(g) is _MovedSegment else g, "_box": box, "_row": i}
+        return out
+
+
+def _from_src(name: str) -> property:
+    return property(lambda self: getattr(self._src, name))
+
+
+def _from_box(name: str) -> property:
+    return property(lambda self: self._box[name][self._row])
+
+
+for _name in ("t0", "t1", "kind", "yaw0", "yaw1", "releve0", "releve1", "lift", "bow"):
+    setattr(_MovedSegment, _name, _from_src(_name))
+for _name in ("p0", "p1"):
+    setattr(_MovedSegment, _name, _from_box(_name))
+
+
+def _old_foot_arrays(old: dict) -> dict[str, dict[str, np.ndarray]] | None:
+    """The feet's `_segment_arrays` kept in a resume dict, if they are those of
+    its segments (else None)."""
+    arrays = old.get("arrays")
+    if arrays is None:
+        return None
+    lists = old["lists"]
+    if any(len(lists[f"feet_{s}"]) != arrays[s]["t0"].size for s in SIDES):
+        return None  # not the arrays of those segments: made afresh
+    return arrays
 
 
 class _Replay:
@@ -720,7 +764,7 @@ class _Replay:
         self.planner = planner
         self.resume = resume
         score = planner.score
-        self.keys = [tuple((m.part, m.code, m.start, m.duration) for m in g) for g in groups]
+        self.keys = [tuple([(m.part, m.code, m.start, m.duration) for m in g]) for g in groups]
         supports = tuple(score.starting_position.get(f"support_{s}") for s in SIDES)
         self.context = (supports, score.seconds_per_beat, id(planner.rig))
         self.states: list = []
@@ -744,6 +788,7 @@ class _Replay:
         # (once joined) the old ones from `at` to `end` moved by `shift` (`splice_feet`)
         self.prefix = {s: len(planner.plan.feet[s]) if self.old is not None else 0 for s in SIDES}
         self.moved: dict[str, tuple[int, int, int, np.ndarray]] = {}
+        self.boxes: dict[str, dict] = {}  # the ground points of `_MovedSegment`s, per foot
 
     # --- saving and restoring -----------------------------------------------------------
 
@@ -832,22 +877,37 @@ class _Replay:
         plan = self.planner.plan
         now = _sizes(plan)
         ends = old["ends"]
+        arrays = _old_foot_arrays(old)
         # the last pelvis and facing keys may be overwritten by what follows: take them too
         for i, name in enumerate(_LISTS):
             back = 1 if name in ("pelvis_t", "pelvis_p", "facing_t", "facing_v") else 0
             rest = lists[name][at[i] - back : ends[i]]
-            if name == "pelvis_p":
-                rest = [p + d for p in rest]
-            elif name == "steps":
-                rest = [Step(st.side, st.movement, st.position + d, st.facing) for st in rest]
+            if name == "pelvis_p" and rest:
+                rest = list(np.array(rest) + d)
+            elif name == "steps" and rest:
+                at_ = list(np.array([st.position for st in rest]) + d)
+                moved = [Step.__new__(Step) for _ in rest]  # copies, moved
+                for st, new, p in zip(rest, moved, at_, strict=True):
+                    new.__dict__ = dict(st.__dict__, position=p)
+                rest = moved
             setattr(plan, name, getattr(plan, name)[: now[i] - back] + list(rest))
         for i, side in enumerate(SIDES):
             a, b = at[len(_LISTS) + i], ends[len(_LISTS) + i]
             self.moved[side] = (len(plan.feet[side]), a, b, d)
-            plan.feet[side] = plan.feet[side] + _moved_segments(lists[f"feet_{side}"][a:b], d)
+            old_segments = lists[f"feet_{side}"][a:b]
+            if arrays is None:
+                moved = _moved_segments(old_segments, d)
+            else:  # splice_feet moves their arrays' rows: the segments are views of those
+                moved = _MovedSegment.many(old_segments, self.boxes.setdefault(side, {}))
+            plan.feet[side] = plan.feet[side] + moved
         grow_by = np.array(now) - np.array(at)
-        for state, sz, last, shift, gr in old["states"][k:]:
-            self.states.append((state, sz, last, shift + d, gr + grow_by))
+        tail = old["states"][k:]
+        shifts = list(np.array([st[3] for st in tail]) + d)
+        grows = list(np.array([st[4] for st in tail]) + grow_by)
+        self.states += [
+            (state, sz, last, shift, gr)
+            for (state, sz, last, _, _), shift, gr in zip(tail, shifts, grows, strict=True)
+        ]
         # the state after the last support: the old one, moved
         self._restore_state_only(self.states[-1])
         self.done = True
@@ -872,11 +932,7 @@ class _Replay:
         lists |= {f"feet_{s}": plan.feet[s] for s in SIDES}
         # (self.old is the resume dict, filled again below: what splice_feet needs
         # of the last plan is taken first)
-        self._old_arrays = self.old.get("arrays") if self.old is not None else None
-        if self._old_arrays is not None:
-            old_lists = self.old["lists"]
-            if any(len(old_lists[f"feet_{s}"]) != self._old_arrays[s]["t0"].size for s in SIDES):
-                self._old_arrays = None  # not the arrays of those segments: made afresh
+        self._old_arrays = _old_foot_arrays(self.old) if self.old is not None else None
         self.resume.clear()
         self.resume.update(
             keys=self.keys,
@@ -906,6 +962,8 @@ class _Replay:
                     moved = _rows(old[s], a, b)
                     moved["p0"] = moved["p0"] + d
                     moved["p1"] = moved["p1"] + d
+                    if s in self.boxes:
+                        self.boxes[s].update(p0=moved["p0"], p1=moved["p1"])
                     pieces += [moved, _segment_arrays(segments[joined + b - a :])]
                 value = _joined_rows(pieces)
             _keep(plan, f"feet_{s}", (segments,), value)

@@ -102,20 +102,26 @@ def _into_pole_plane(y: np.ndarray, pole: np.ndarray, lengths: np.ndarray) -> np
     """Put a two-bone chain's middle joint on the pole's side of the root–end line,
     at the bone lengths (the exact two-bone answer once the end is at reach).
     lengths: `(2,)` or `(n, 2)`."""
+    lengths = np.broadcast_to(lengths, (y.shape[0], 2))
+    out = y.copy()
+    out[:, 1] = _middle_in_pole_plane(y, pole, lengths)
+    return out
+
+
+def _middle_in_pole_plane(y: np.ndarray, pole: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """`_into_pole_plane`'s middle joints `(n, 3)`; lengths `(n, 2)`."""
     a, c = y[:, 0], y[:, 2]
     axis = c - a
-    dist = norm(axis)
-    u = normalize(axis)
-    lengths = np.broadcast_to(lengths, (y.shape[0], 2))
+    dist = np.sqrt(np.add.reduce(axis * axis, axis=-1, keepdims=True))  # norm, kept
+    u = np.divide(axis, dist, out=np.zeros_like(axis), where=dist > 1e-12)  # normalize
+    dist = dist[:, 0]
     l1, l2 = lengths[:, 0], lengths[:, 1]
     d = np.clip(dist, 1e-9, l1 + l2)
     along = (l1 * l1 - l2 * l2 + d * d) / (2 * d)
     height = np.sqrt(np.clip(l1 * l1 - along * along, 0.0, None))
-    side = pole - np.sum(pole * u, axis=-1, keepdims=True) * u
+    side = pole - np.add.reduce(pole * u, axis=-1, keepdims=True) * u
     side = normalize(side)
-    out = y.copy()
-    out[:, 1] = a + u * along[:, None] + side * height[:, None]
-    return out
+    return a + u * along[:, None] + side * height[:, None]
 
 
 def hinge_angle(chain: np.ndarray, pole: np.ndarray) -> np.ndarray:
@@ -168,8 +174,8 @@ def pbd_correct(
         theta = hinge_angle(x, pole)
         bad = (theta < 0) | (theta > max_bend)
         if bad.any():
-            fixed = _into_pole_plane(x[bad], pole[bad], lengths[bad])
-            x[bad, 1] += K_BENDING * (fixed[:, 1] - x[bad, 1])
+            middle = _middle_in_pole_plane(x[bad], pole[bad], lengths[bad])
+            x[bad, 1] += K_BENDING * (middle - x[bad, 1])
         x[:, 2] += K_TARGET * (target - x[:, 2])
     # finish on exact bone lengths, root outwards
     for i, length in enumerate(bones):
