@@ -25,12 +25,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import shutil
 import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+from benchmarks.display import rerun_under_xvfb
 
 ROOT = Path(__file__).parents[1]
 CHA_CHA = ROOT / "scores" / "cha-cha.daskel.json"
@@ -130,16 +131,10 @@ def main(argv: list[str] | None = None) -> int:
         "--modes", default="auto", help="where to solve: auto, gui, worker (comma-separated)"
     )
     args = parser.parse_args(argv)
-    if not os.environ.get("DISPLAY"):
-        xvfb = shutil.which("xvfb-run")
-        if xvfb is None:
-            print("bench_editor: needs a display (DISPLAY) or xvfb-run", file=sys.stderr)
-            return 2
-        cmd = [xvfb, "-a", "-s", "-screen 0 1280x800x24", sys.executable, "-m"]
-        cmd += ["benchmarks.bench_editor", *(argv if argv is not None else sys.argv[1:])]
-        return subprocess.call(cmd, cwd=ROOT)
+    status = rerun_under_xvfb("benchmarks.bench_editor", argv)
+    if status is not None:
+        return status
     env = dict(os.environ, QT_QPA_PLATFORM="xcb")
-    os.environ["QT_QPA_PLATFORM"] = "xcb"
     starts = startup_seconds(args.starts, env)
     print(
         f"start-up to the first frame: median {statistics.median(starts):.2f} s "

@@ -36,14 +36,13 @@ GUI thread, as before the worker came), `worker` (every solve in the worker).
 from __future__ import annotations
 
 import argparse
-import os
-import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from benchmarks.display import rerun_under_xvfb
 
 ROOT = Path(__file__).parents[1]
 CHA_CHA = ROOT / "scores" / "cha-cha.daskel.json"
@@ -304,15 +303,9 @@ def main(argv: list[str] | None = None) -> int:
         help="where the window solves, comma-separated: auto, gui, worker",
     )
     args = parser.parse_args(argv)
-    if not os.environ.get("DISPLAY"):
-        xvfb = shutil.which("xvfb-run")
-        if xvfb is None:
-            print("bench_gui_stall: needs a display (DISPLAY) or xvfb-run", file=sys.stderr)
-            return 2
-        cmd = [xvfb, "-a", "-s", "-screen 0 1280x800x24", sys.executable, "-m"]
-        cmd += ["benchmarks.bench_gui_stall", *(argv if argv is not None else sys.argv[1:])]
-        return subprocess.call(cmd, cwd=ROOT)
-    os.environ["QT_QPA_PLATFORM"] = "xcb"
+    status = rerun_under_xvfb("benchmarks.bench_gui_stall", argv)
+    if status is not None:
+        return status
     from daskel_app import api
     from daskel_app.ui.app import prepare_application
 
