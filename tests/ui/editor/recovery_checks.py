@@ -224,6 +224,28 @@ def crashed(home, crash):
     return crash
 
 
+def restore_only(key: str):
+    """A recovery dialog answer: restore the recovery `key`, discard the others."""
+
+    def act(dialog):
+        for row, entry in enumerate(dialog.entries):
+            dialog.choose(row, entry.key == key)
+        dialog.ok_button.click()
+
+    return act
+
+
+def restore_all_but(key: str):
+    """A recovery dialog answer: restore every recovery but `key`."""
+
+    def act(dialog):
+        for row, entry in enumerate(dialog.entries):
+            dialog.choose(row, entry.key != key)
+        dialog.ok_button.click()
+
+    return act
+
+
 def answer_dialog(act, shots: list | None = None, name: str = "recovery"):
     """When the recovery dialog opens: note its rows, take its picture, then
     `act(dialog)`. Returns what was seen (filled in when the dialog opened)."""
@@ -324,12 +346,7 @@ def test_a_restored_score_leaves_its_file_untouched_until_saved(
 ):
     from daskel_app.ui.app import start_editor
 
-    def act(dialog):
-        for row, entry in enumerate(dialog.entries):
-            dialog.choose(row, entry.key == crashed["keys"]["score"])
-        dialog.ok_button.click()
-
-    answer_dialog(act)
+    answer_dialog(restore_only(crashed["keys"]["score"]))
     w = start_editor(None)
     assert w.score == expected["score"] and w.modified and w.path == documents["score"]
     assert load_score(documents["score"]) == load_score(CHA_CHA)  # untouched so far
@@ -344,12 +361,7 @@ def test_a_notated_capture_comes_back_with_its_comparison(
 ):
     from daskel_app.ui.app import start_editor
 
-    def act(dialog):
-        for row, entry in enumerate(dialog.entries):
-            dialog.choose(row, entry.key == crashed["keys"]["motion"])
-        dialog.ok_button.click()
-
-    seen = answer_dialog(act)
+    seen = answer_dialog(restore_only(crashed["keys"]["motion"]))
     w = start_editor(None)
     row = seen["rows"][row_of(seen, NAMES["motion"])]
     assert row[1] == f"capture {documents['motion']}"
@@ -385,12 +397,7 @@ def test_restoring_a_capture_shows_its_progress_and_cancel_keeps_the_notation(
 
     monkeypatch.setattr(bvh, "read_bvh", held_read)
 
-    def act(dialog):
-        for row, entry in enumerate(dialog.entries):
-            dialog.choose(row, entry.key == crashed["keys"]["motion"])
-        dialog.ok_button.click()
-
-    answer_dialog(act)
+    answer_dialog(restore_only(crashed["keys"]["motion"]))
     ready = []
     w = start_editor(None)
     w.documentReady.connect(lambda: ready.append(True))
@@ -445,13 +452,7 @@ def test_a_notated_capture_whose_file_is_gone_comes_back_without_it(
     moved = tmp_path / "elsewhere.bvh"
     shutil.move(documents["motion"], moved)
     try:
-
-        def act(dialog):
-            for row, entry in enumerate(dialog.entries):
-                dialog.choose(row, entry.key == crashed["keys"]["motion"])
-            dialog.ok_button.click()
-
-        seen = answer_dialog(act)
+        seen = answer_dialog(restore_only(crashed["keys"]["motion"]))
         w = start_editor(None)
         assert seen["rows"][row_of(seen, NAMES["motion"])][1].endswith("(the capture is gone)")
         assert w.score == expected["motion"] and w.modified and w.capture is None
@@ -466,12 +467,7 @@ def test_an_untitled_document_killed_after_edits_is_restored_with_its_movements(
     from daskel_app.ui.app import start_editor
     from daskel_app.ui.commands import push_edit
 
-    def act(dialog):
-        for row, entry in enumerate(dialog.entries):
-            dialog.choose(row, entry.key == crashed["keys"]["untitled"])
-        dialog.ok_button.click()
-
-    answer_dialog(act)
+    answer_dialog(restore_only(crashed["keys"]["untitled"]))
     w = start_editor(None)
     assert w.path is None and w.modified and "Untitled" in w.windowTitle()
     assert list(w.score) == list(expected["untitled"]) and len(w.score) == 2
@@ -487,12 +483,7 @@ def test_a_file_named_at_start_opens_in_the_first_window_and_restored_ones_in_ot
 ):
     from daskel_app.ui.app import start_editor
 
-    def act(dialog):
-        for row, entry in enumerate(dialog.entries):
-            dialog.choose(row, entry.key == crashed["keys"]["untitled"])
-        dialog.ok_button.click()
-
-    answer_dialog(act)
+    answer_dialog(restore_only(crashed["keys"]["untitled"]))
     first = start_editor(documents["other"])
     assert first.path == documents["other"] and not first.modified
     assert first.score == load_score(documents["other"])
@@ -505,12 +496,7 @@ def test_a_restored_copy_of_the_file_named_at_start_is_in_the_first_window(
 ):
     from daskel_app.ui.app import start_editor
 
-    def act(dialog):
-        for row, entry in enumerate(dialog.entries):
-            dialog.choose(row, entry.key != crashed["keys"]["motion"])
-        dialog.ok_button.click()
-
-    answer_dialog(act)
+    answer_dialog(restore_all_but(crashed["keys"]["motion"]))
     first = start_editor(documents["score"])
     assert first.path == documents["score"] and first.score == expected["score"]
     assert first.modified and not answers["asked"]  # asked once, in the dialog
