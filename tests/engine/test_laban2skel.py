@@ -486,10 +486,49 @@ def test_a_two_bone_chain_reaches_its_target_bending_toward_the_pole():
     np.testing.assert_allclose(chain[0, 1], [0.0, -along, height], atol=1e-12)
     np.testing.assert_allclose(chain[1, 1], [0.0, -along, -height], atol=1e-12)
     np.testing.assert_allclose(chain[:, 2], target, atol=1e-12)
-    # out of reach: FABRIK straightens toward the target and the PBD correction
-    # keeps the bone lengths
+    # out of reach: the leg straightens toward the target at its bone lengths
     far = np.array([[0.0, -1.2, 0.0], [0.0, -1.2, 0.0]])
     chain, ok = solve_two_bone(root, far, np.array([l1, l2]), pole, math.radians(150))
     assert not ok.any()
     np.testing.assert_allclose(np.linalg.norm(chain[:, 1] - chain[:, 0], axis=-1), l1, atol=1e-9)
     np.testing.assert_allclose(np.linalg.norm(chain[:, 2] - chain[:, 1], axis=-1), l2, atol=1e-9)
+    np.testing.assert_allclose(chain[:, 1], [[0.0, -l1, 0.0]] * 2, atol=1e-12)
+    np.testing.assert_allclose(chain[:, 2], [[0.0, -l1 - l2, 0.0]] * 2, atol=1e-12)
+
+
+def test_the_pbd_correction_leaves_a_straight_limb_toward_an_unreachable_target():
+    # the reason solve_two_bone skips it there: bone lengths exact, the hinge at 0
+    # (within its limits) and the pull on the end along the limb
+    from daskel_app.engine.laban2skel.ik import pbd_correct
+
+    rng = np.random.default_rng(3)
+    n = 50
+    root = rng.normal(size=(n, 3))
+    lengths = rng.uniform(0.25, 0.5, size=(n, 2))
+    way = rng.normal(size=(n, 3))
+    way /= np.linalg.norm(way, axis=-1, keepdims=True)
+    target = root + way * (lengths.sum(-1) + rng.uniform(1e-4, 0.5, n))[:, None]
+    chain = np.stack(
+        [root, root + way * lengths[:, :1], root + way * lengths.sum(-1, keepdims=True)], axis=1
+    )
+    pole = rng.normal(size=(n, 3))
+    out = pbd_correct(chain, target, lengths, pole, math.radians(150))
+    np.testing.assert_allclose(out, chain, atol=1e-8)
+
+
+def test_the_pbd_correction_unbends_a_knee_bent_backward():
+    # a knee bent away from the pole, with the target within reach: PBD brings the
+    # knee to the pole's side, keeping both bone lengths
+    from daskel_app.engine.laban2skel.ik import hinge_angle, pbd_correct
+
+    l1, l2 = 0.45, 0.42
+    target = np.array([[0.0, -0.6, 0.0]])
+    along = (l1 * l1 - l2 * l2 + 0.36) / 1.2
+    height = math.sqrt(l1 * l1 - along * along)
+    backward = np.array([[[0.0, 0.0, 0.0], [0.0, -along, -height], [0.0, -0.6, 0.0]]])
+    pole = np.array([[0.0, 0.0, 1.0]])
+    assert hinge_angle(backward, pole)[0] < 0
+    out = pbd_correct(backward, target, np.array([l1, l2]), pole, math.radians(150))
+    assert hinge_angle(out, pole)[0] > 0
+    np.testing.assert_allclose(np.linalg.norm(out[0, 1] - out[0, 0]), l1, atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(out[0, 2] - out[0, 1]), l2, atol=1e-9)

@@ -751,6 +751,52 @@ def _old_foot_arrays(old: dict) -> dict[str, dict[str, np.ndarray]] | None:
     return arrays
 
 
+class _States:
+    """The planner's saved states (one before each support group and one after
+    the last), each `(state, sizes, last, shift, grow)`: what to set the planner
+    to, the plan's list lengths and its last pelvis and facing keys then, the
+    translation to add to its positions and the offsets to add to its list
+    lengths. Shifts and offsets are kept as arrays, so that a join moves the
+    whole tail by one addition instead of one new object per state."""
+
+    def __init__(self, width: int):
+        self.base: list[tuple] = []
+        self._width = width
+        self._chunks: list[tuple[np.ndarray, np.ndarray]] = []
+        self._zeros = 0  # states saved since the last chunk: no shift, no offsets
+        self.shift = np.zeros((0, 3))
+        self.grow = np.zeros((0, width), int)
+
+    def __len__(self) -> int:
+        return len(self.base)
+
+    def __getitem__(self, k: int) -> tuple:
+        state, sizes, last = self.base[k]
+        return state, sizes, last, self.shift[k], self.grow[k]
+
+    def save(self, state: tuple, sizes: list[int], last: tuple) -> None:
+        self.base.append((state, sizes, last))
+        self._zeros += 1
+
+    def extend(self, base: list[tuple], shift: np.ndarray, grow: np.ndarray) -> None:
+        self._flush()
+        self.base += base
+        self._chunks.append((shift, grow))
+
+    def freeze(self) -> None:
+        """Make the arrays of every state saved (indexing needs it)."""
+        self._flush()
+        if self._chunks:
+            self.shift = np.concatenate([self.shift, *(c[0] for c in self._chunks)])
+            self.grow = np.concatenate([self.grow, *(c[1] for c in self._chunks)])
+            self._chunks = []
+
+    def _flush(self) -> None:
+        if self._zeros:
+            n, self._zeros = self._zeros, 0
+            self._chunks.append((np.zeros((n, 3)), np.zeros((n, self._width), int)))
+
+
 class _Replay:
     """Resuming a plan from the last one's saved states (see `_Planner.run`).
 
@@ -767,7 +813,7 @@ class _Replay:
         self.keys = [tuple([(m.part, m.code, m.start, m.duration) for m in g]) for g in groups]
         supports = tuple(score.starting_position.get(f"support_{s}") for s in SIDES)
         self.context = (supports, score.seconds_per_beat, id(planner.rig))
-        self.states: list = []
+        self.states = _States(len(_LISTS) + len(SIDES))
         self.done = False
         self.old = resume if resume.get("context") == self.context else None
         self.start = 0
@@ -782,8 +828,9 @@ class _Replay:
             while k < n - i and old_keys[-1 - k] == self.keys[-1 - k]:
                 k += 1
             self.start, self.suffix = i, k
-            self._restore(self.old["states"][i], self.old["lists"])
-            self.states = list(self.old["states"][:i])
+            old_states = self.old["states"]
+            self._restore(old_states[i], self.old["lists"])
+            self.states.extend(old_states.base[:i], old_states.shift[:i], old_states.grow[:i])
         # the feet's segments: the old ones up to `prefix`, then planned again, then
         # (once joined) the old ones from `at` to `end` moved by `shift` (`splice_feet`)
         self.prefix = {s: len(planner.plan.feet[s]) if self.old is not None else 0 for s in SIDES}
@@ -800,7 +847,7 @@ class _Replay:
         sizes = _sizes(pl.plan)
         plan = pl.plan
         last = (plan.pelvis_p[-1], plan.facing_v[-1])
-        self.states.append((state, sizes, last, np.zeros(3), np.zeros(len(sizes), int)))
+        self.states.save(state, sizes, last)
 
     def _restore(self, saved, lists: dict) -> None:
         """Set the planner to a saved state, on the saved plan's lists up to then."""
@@ -901,15 +948,11 @@ class _Replay:
                 moved = _MovedSegment.many(old_segments, self.boxes.setdefault(side, {}))
             plan.feet[side] = plan.feet[side] + moved
         grow_by = np.array(now) - np.array(at)
-        tail = old["states"][k:]
-        shifts = list(np.array([st[3] for st in tail]) + d)
-        grows = list(np.array([st[4] for st in tail]) + grow_by)
-        self.states += [
-            (state, sz, last, shift, gr)
-            for (state, sz, last, _, _), shift, gr in zip(tail, shifts, grows, strict=True)
-        ]
+        states = old["states"]
+        self.states.extend(states.base[k:], states.shift[k:] + d, states.grow[k:] + grow_by)
         # the state after the last support: the old one, moved
-        self._restore_state_only(self.states[-1])
+        state, sizes, last, shift, _ = states[-1]
+        self._restore_state_only((state, sizes, last, shift + d, None))
         self.done = True
 
     def _restore_state_only(self, saved) -> None:
@@ -926,6 +969,7 @@ class _Replay:
         lists for the next run."""
         if not self.done:
             self._save()
+        self.states.freeze()
         plan = self.planner.plan
         # the lists go on growing (the last keys, the path): `ends` is where they stop
         lists = {name: getattr(plan, name) for name in _LISTS}

@@ -23,6 +23,7 @@ from daskel_app.engine.laban2skel.geometry import cross, norm, normalize
 FABRIK_ITERATIONS = 12
 FABRIK_TOLERANCE = 1e-6
 PBD_ITERATIONS = 20
+STRAIGHT = 1e-9  # a hinge bent less than this (radians) is straight
 K_DISTANCE = 1.0
 K_BENDING = 0.5
 K_TARGET = 0.2
@@ -205,7 +206,14 @@ def solve_two_bone(
     start[:, 2] = start[:, 1] + d * lengths[:, 1, None]
     chain, reached = fabrik(start, target, lengths, pole)
     theta = hinge_angle(chain, pole)
-    ok = reached & (theta >= -1e-3) & (theta <= max_bend + 1e-6)
-    if not np.all(ok):
-        chain[~ok] = pbd_correct(chain[~ok], target[~ok], lengths[~ok], pole[~ok], max_bend)
+    within = (theta >= -1e-3) & (theta <= max_bend + 1e-6)
+    ok = reached & within
+    # Out of reach, FABRIK leaves the limb straight toward the target. There the
+    # bone lengths hold, the hinge (at 0) keeps its limits, and the pull on the
+    # end runs along the limb: every correction of PBD is along that line, and its
+    # passes end where they began (to a few nm). Only a chain that is bent and
+    # short of its target, or breaks a limit, goes through them.
+    fix = ~within | (~reached & (np.abs(theta) > STRAIGHT))
+    if np.any(fix):
+        chain[fix] = pbd_correct(chain[fix], target[fix], lengths[fix], pole[fix], max_bend)
     return chain, ok
