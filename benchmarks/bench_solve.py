@@ -41,16 +41,24 @@ def timed(fn, repeat: int) -> list[float]:
     return out
 
 
-def edit_times(score, session, parts, count: int, rng: random.Random) -> list[float]:
-    """Seconds per edit + update, for `count` code changes in the given parts."""
+TURN_CODES = [*range(31, 39), *range(41, 49)]
+
+
+def edit_times(
+    score, session, parts, count: int, rng: random.Random, turns: bool = False
+) -> list[float]:
+    """Seconds per edit + update, for `count` code changes in the given parts:
+    of direction symbols to another direction, or (turns) of turn symbols to
+    another turn."""
     out = []
     while len(out) < count:
         name = rng.choice(parts)
         column = score.for_part(name)
         m = column[rng.randrange(len(column))]
-        if m.code > 27:
+        if (m.code > 27) != turns:
             continue
-        code = rng.choice([c for c in DIRECTION_CODES if c != m.code])
+        choices = TURN_CODES if turns else DIRECTION_CODES
+        code = rng.choice([c for c in choices if c != m.code])
         t = time.perf_counter()
         try:
             score.change_code(m, code)
@@ -84,10 +92,15 @@ def main() -> None:
     session = LiveSession(busy)
     gestures = [p for p in PART_NAMES if not p.startswith("support_")]
     gesture_edits = edit_times(busy, session, gestures, args.edits, rng)
-    support_edits = edit_times(
-        busy, session, ["support_left", "support_right"], args.edits // 3, rng
-    )
-    all_edits = gesture_edits + support_edits
+    supports = ["support_left", "support_right"]
+    support_edits = edit_times(busy, session, supports, args.edits // 3, rng)
+    turn_edits = edit_times(busy, session, supports, args.edits // 6, rng, turns=True)
+    # the mix of the busy score: 12 gesture columns to 2 support columns, and
+    # among the supports' symbols its share of turns
+    symbols = [m for name in supports for m in busy.for_part(name)]
+    turn_share = sum(m.code > 27 for m in symbols) / len(symbols)
+    per_support = round(len(support_edits) * turn_share / (1 - turn_share))
+    all_edits = gesture_edits + support_edits + turn_edits[:per_support]
 
     def p95(xs):
         return float(np.percentile(xs, 95))
@@ -106,8 +119,16 @@ def main() -> None:
         f"{ms(statistics.median(support_edits))}{ms(p95(support_edits))}"
     )
     print(
-        f"{'one edit + re-solve, all (12 gesture : 2 support)':48s}"
-        f"{ms(statistics.median(all_edits))}{ms(p95(all_edits))}"
+        f"{'one edit + re-solve, support turns':48s}"
+        f"{ms(statistics.median(turn_edits))}{ms(p95(turn_edits))}"
+    )
+    print(
+        f"{'one edit + re-solve, all, as mixed in the score':48s}"
+        f"{ms(statistics.median(all_edits))}{ms(p95(all_edits))}  median ≤ 10, p95 ≤ 16"
+    )
+    print(
+        f"  (the mix: {len(gesture_edits)} gesture, {len(support_edits)} support and "
+        f"{per_support} turn edits; turns are {turn_share:.0%} of the support symbols)"
     )
     ratio = statistics.median(busy_t) / statistics.median(all_edits)
     print(f"speed-up of an edit over a full solve: {ratio:.0f}×")

@@ -13,13 +13,16 @@ only what the edit touches (DESIGN.md, "Layers").
   lowered pelvis, FABRIK + PBD) depends on the footstep plan and the leg
   gestures' timing, not on the keyframes: it is kept for every frame, and a
   gesture edit that changes neither only blends the new keyframes into it.
-- Supports accumulate position: the footstep plan is planned again, resuming
-  from the first changed support and stopping where the planner's state is the
-  old one moved along the floor (footsteps._Replay), and where the new plan is
-  the old one moved by a constant translation (a changed step shifts every
-  later step), the later frames are translated, not re-solved. The centre-of-
-  mass path optimises again only the blocks whose inputs are not the last
-  ones moved (com_path.py). A support edit that keeps the support's start
+- Supports accumulate position and facing: the footstep plan is planned
+  again, resuming from the first changed support and stopping where the
+  planner's state is the old one moved (footsteps._Replay), and where the new
+  plan is the old one moved rigidly (a changed step shifts every later step, a
+  changed turn turns them about the vertical), the later frames are moved the
+  same way (the pelvis turned and translated, every local rotation kept), not
+  re-solved. The centre-of-mass path optimises again only the blocks whose
+  inputs, in each block's own facing frame, are not the last ones
+  (com_path.py); the pelvis path's PCHIP is taken in the dancer's frame at
+  each key (com_path.pelvis_spline), so it turns with the dancer too. A support edit that keeps the support's start
   changes no gesture track (a leg gesture ends where that leg's next support
   starts): no keyframe is solved, and the frames it poses again get only
   their pelvis and legs.
@@ -42,6 +45,7 @@ from daskel_app.engine.laban2skel.footsteps import (
     pelvis_keys,
     plan_footsteps,
 )
+from daskel_app.engine.laban2skel.geometry import yaw_matrix
 from daskel_app.engine.laban2skel.rig import SIDES, Rig
 from daskel_app.engine.laban2skel.solve import (
     PART_GROUPS,
@@ -261,16 +265,20 @@ class LiveSession:
         if supports:
             old_plan = self._plan
             self._plan = plan_footsteps(score, self.rig, self._com_cache, self._plan_resume)
-            a, b, shift = _plan_difference(old_plan, self._plan)
+            a, b, move = _plan_difference(old_plan, self._plan)
             # a leg gesture's weight reaches to the next support of its leg
             a = min([a, *(_open_leg_gesture(score, c) for c in changes)])
             if a <= b:
                 fa, fb = self._frame_range(a, b)
                 frame_lo, frame_hi = min(frame_lo, fa), max(frame_hi, fb)
-            if shift is not None:
+            if move is not None:
+                # what follows is the old motion moved: turned with the pelvis
+                # and translated (the legs' and the gestures' local rotations stay)
                 tail = np.arange(self._beats.size) > frame_hi
-                self._motion.root_positions[tail] += shift
-                self._legs.root[tail] += shift
+                self._legs.move(tail, *move)
+                self._motion.root_positions[tail] = self._legs.root[tail]
+                if move[0]:
+                    self._motion.rotations[tail, self.rig.hips] = self._legs.hips[tail]
                 translated = int(tail.sum())
             else:
                 frame_hi = self._beats.size - 1
@@ -577,10 +585,11 @@ def _open_leg_gesture(score: Score, change: ScoreChange) -> float:
 
 def _plan_difference(
     old: FootstepPlan, new: FootstepPlan
-) -> tuple[float, float, np.ndarray | None]:
-    """Where two plans differ: the beats [a, b] to pose again, and the
-    translation of everything after b (None if what follows is not a pure
-    translation: then it all must be posed again)."""
+) -> tuple[float, float, tuple[float, np.ndarray] | None]:
+    """Where two plans differ: the beats [a, b] to pose again, and how
+    everything after b moved: `(turn, shift)`, turned by `turn` radians about the
+    vertical through the origin, then translated by `shift` `(3,)` (None if what
+    follows is not the old plan moved so: then it all must be posed again)."""
     # compare the pelvis keys from the front
     (ot, op), (nt, np_) = pelvis_keys(old), pelvis_keys(new)
     n = min(ot.size, nt.size)
@@ -591,16 +600,20 @@ def _plan_difference(
     facing_same = old.facing_t == new.facing_t and old.facing_v == new.facing_v
     if first == n == ot.size == nt.size and foot_first == math.inf and flights_same:
         if facing_same:
-            return math.inf, -math.inf, np.zeros(3)
+            return math.inf, -math.inf, (0.0, np.zeros(3))
     a = min(nt[max(first - 2, 0)] if nt.size else 0.0, foot_first)
     changed_flights = _flight_changes(old.flights, new.flights)
     if changed_flights:
         a = min([a, *(f[0] for f in changed_flights)])
-    # from the back: the longest tail that is the old one translated (all keys
-    # compared at once: the same as walking back key by key until one is not)
+    # from the back: the longest tail that is the old one moved, turned about the
+    # vertical by the change of the final facing (a changed turn) and translated
+    # (all keys compared at once: the same as walking back key by key until one
+    # is not)
+    turn = new.facing_v[-1] - old.facing_v[-1] if new.facing_v and old.facing_v else 0.0
+    turn = 0.0 if abs(turn) < _SAME else float(turn)
     m = min(ot.size, nt.size)
     late = np.abs(ot[ot.size - m :] - nt[nt.size - m :])[::-1] > _SAME
-    moved = (np_[nt.size - m :] - op[ot.size - m :])[::-1]
+    moved = (np_[nt.size - m :] - _turned(op[ot.size - m :], turn))[::-1]
     shift = None if m == 0 or late[0] else moved[0].copy()
     if shift is None:
         k = 0
@@ -611,22 +624,29 @@ def _plan_difference(
         return a, math.inf, None
     # PCHIP slopes reach two keys: pose again up to two keys into the tail
     b = nt[nt.size - k + 2] if nt.size - k + 2 < nt.size else math.inf
-    b = max(b, _last_foot_difference(old, new, shift))
+    b = max(b, _last_foot_difference(old, new, turn, shift))
     if changed_flights:
         b = max(b, *(f[1] for f in changed_flights))
-    if b == math.inf or not _same_facing_after(old, new, b):
+    if b == math.inf or not _same_facing_after(old, new, b, turn):
         return a, math.inf, None
-    return a, b, shift
+    return a, b, (turn, shift)
 
 
-def _same_facing_after(old: FootstepPlan, new: FootstepPlan, beat: float) -> bool:
-    """True if both plans face the same way at every beat from `beat` on."""
+def _turned(points: np.ndarray, turn: float) -> np.ndarray:
+    """Points `(n, 3)` turned by `turn` radians about the vertical through the origin."""
+    return points @ yaw_matrix(turn)[0].T if turn else points
+
+
+def _same_facing_after(old: FootstepPlan, new: FootstepPlan, beat: float, turn: float) -> bool:
+    """True if the new plan faces the old one's way turned by `turn` at every
+    beat from `beat` on."""
     ot, ov = np.array(old.facing_t), np.array(old.facing_v)
     nt, nv = np.array(new.facing_t), np.array(new.facing_v)
     # the facing is piecewise linear: compare at every key of either, and at `beat`
     probe = np.union1d(ot[ot >= beat], nt[nt >= beat])
     probe = np.append(probe, beat)
-    return bool(np.all(np.abs(np.interp(probe, ot, ov) - np.interp(probe, nt, nv)) < _SAME))
+    off = np.interp(probe, nt, nv) - np.interp(probe, ot, ov) - turn
+    return bool(np.all(np.abs(off) < _SAME))
 
 
 def _flight_changes(old: list, new: list) -> list:
@@ -654,10 +674,15 @@ def _foot_rows(plan: FootstepPlan, side: str) -> tuple[np.ndarray, np.ndarray]:
     return exact, where
 
 
-def _same_rows(old, new, shift: np.ndarray) -> np.ndarray:
+def _same_rows(old, new, shift: np.ndarray, turn: float = 0.0) -> np.ndarray:
     """Row by row, whether two equally long lists of segments agree (the new
-    ones moved by `shift`)."""
+    ones the old turned by `turn` about the vertical, then moved by `shift`)."""
     (oe, ow), (ne, nw) = old, new
+    if turn:
+        oe = oe.copy()
+        oe[:, 3:5] += turn  # the feet's headings
+        oe[:, 8:11] = _turned(oe[:, 8:11], turn)  # the swings' bows
+        ow = np.hstack([_turned(ow[:, :3], turn), _turned(ow[:, 3:], turn)])
     same = np.all(np.abs(oe - ne) < _SAME, axis=1)
     return same & np.all(np.abs(nw - ow - np.tile(shift, 2)) < 1e-9, axis=1)
 
@@ -675,8 +700,11 @@ def _first_foot_difference(old: FootstepPlan, new: FootstepPlan, side: str) -> f
     return math.inf
 
 
-def _last_foot_difference(old: FootstepPlan, new: FootstepPlan, shift: np.ndarray) -> float:
-    """The end of the last foot segment that is not the old one moved by `shift`."""
+def _last_foot_difference(
+    old: FootstepPlan, new: FootstepPlan, turn: float, shift: np.ndarray
+) -> float:
+    """The end of the last foot segment that is not the old one turned by `turn`
+    and moved by `shift`."""
     out = -math.inf
     for side in new.feet:
         o, n = _foot_rows(old, side), _foot_rows(new, side)
@@ -685,6 +713,7 @@ def _last_foot_difference(old: FootstepPlan, new: FootstepPlan, shift: np.ndarra
             (o[0][len(o[0]) - k :], o[1][len(o[1]) - k :]),
             (n[0][len(n[0]) - k :], n[1][len(n[1]) - k :]),
             shift,
+            turn,
         )
         # how many segments from the end agree
         agree = int(np.argmin(tail[::-1])) if not tail.all() else k

@@ -532,3 +532,35 @@ def test_the_pbd_correction_unbends_a_knee_bent_backward():
     assert hinge_angle(out, pole)[0] > 0
     np.testing.assert_allclose(np.linalg.norm(out[0, 1] - out[0, 0]), l1, atol=1e-9)
     np.testing.assert_allclose(np.linalg.norm(out[0, 2] - out[0, 1]), l2, atol=1e-9)
+
+
+def test_the_pelvis_path_is_scipys_pchip_facing_the_room_and_turns_with_the_dancer():
+    # facing 0 everywhere: scipy's PchipInterpolator itself (the oracle); keys and
+    # facing turned about the vertical: the same path, turned (PCHIP of the
+    # room's coordinates would not be)
+    from scipy.interpolate import PchipInterpolator
+
+    from daskel_app.engine.laban2skel.com_path import pelvis_spline
+    from daskel_app.engine.laban2skel.geometry import yaw_matrix
+
+    rng = np.random.default_rng(5)
+    for k in (2, 3, 4, 9, 40):
+        t = np.cumsum(rng.uniform(0.2, 1.5, k))
+        p = rng.normal(size=(k, 3))
+        if k > 3:
+            p[2] = p[1]  # a hold: the path stays put between equal keys
+        beats = np.linspace(t[0], t[-1], 400)
+        np.testing.assert_allclose(
+            pelvis_spline(t, p, np.zeros(k))(beats),
+            PchipInterpolator(t, p, axis=0)(beats),
+            atol=1e-12,
+        )
+        facing = rng.uniform(-4, 4, k)
+        turn = yaw_matrix(1.1)[0]
+        turned = pelvis_spline(t, p @ turn.T, facing + 1.1)(beats)
+        np.testing.assert_allclose(turned, pelvis_spline(t, p, facing)(beats) @ turn.T, atol=1e-12)
+        if k > 3:
+            hold = (beats >= t[1]) & (beats <= t[2])
+            np.testing.assert_allclose(
+                turned[hold], np.tile(p[1] @ turn.T, (hold.sum(), 1)), atol=1e-12
+            )

@@ -115,6 +115,31 @@ def test_a_changed_step_translates_what_follows():
     assert_same_motion(session.motion, score_to_motion(score))
 
 
+@pytest.mark.parametrize("new_turn", [33, 41, 48])
+def test_a_changed_turn_turns_what_follows(new_turn):
+    # a walk with a quarter turn on one foot early on: a different turn there
+    # turns every later step about the vertical, so what follows is the old
+    # motion turned and moved, not solved again
+    score = load_score(SCORES / "two-step-walk.daskel.json")
+    score.add(Movement("support_left", 32, 2, 1))  # 1/4 turn clockwise on the left foot
+    for beat in range(3, 14):
+        side = "support_left" if beat % 2 == 0 else "support_right"
+        score.add(Movement(side, 11, beat, 1))
+    session = LiveSession(score)
+    before = session.motion.root_positions.copy()
+    turn = score.for_part("support_left")[1]
+    assert turn.code == 32
+    score.change_code(turn, new_turn)
+    session.update()
+    report = session.last_report
+    total = session.motion.frame_count
+    assert report.translated_frames > total / 2
+    assert report.frames_posed < total / 4
+    assert_same_motion(session.motion, score_to_motion(score))
+    # the walk after the turn heads another way: the end moved
+    assert np.linalg.norm(session.motion.root_positions[-1] - before[-1]) > 0.3
+
+
 def test_no_edit_no_work():
     score = load_score(SCORES / "cha-cha.daskel.json")
     session = LiveSession(score)

@@ -18,7 +18,8 @@ analytic Jacobian, in blocks of the steps starting in one CHUNK_BEATS stretch;
 each symbol's knots depend only on its own two fixed ends, so an edit changes
 the path only where it changes the plan: given a cache (the live session's),
 a block whose inputs are the last call's same block moved along the floor
-takes that answer, moved, and only the others are solved.
+(or turned about the vertical) takes that answer, moved, and only the others
+are solved.
 
 Units: metres, seconds; times in beats are converted with the score's tempo.
 """
@@ -26,10 +27,10 @@ Units: metres, seconds; times in beats are converted with the score's tempo.
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
+from scipy.interpolate import CubicHermiteSpline
 from scipy.optimize import leastsq
 
-from daskel_app.engine.laban2skel.geometry import yaw
+from daskel_app.engine.laban2skel.geometry import apply, transpose, yaw_matrix
 from daskel_app.engine.laban2skel.rig import SIDES, Rig
 
 GRAVITY = 9.81
@@ -49,6 +50,7 @@ def optimise_com_path(
     free: list[bool],
     feet: dict[str, tuple[np.ndarray, np.ndarray]],
     facing: np.ndarray,
+    facing_keys: np.ndarray,
     rig: Rig,
     seconds_per_beat: float,
     cache: dict | None = None,
@@ -60,7 +62,8 @@ def optimise_com_path(
     free `(K − 1,)`: whether the interval after each key is a support symbol
     whose inside may move (not a flight, not a hold). feet: side → (ankle
     positions `(M, 3)`, planted `(M,)`) at the knots to be made, in the order of
-    `knot_times`; facing `(M,)` radians at those knots. cache: answers of
+    `knot_times`; facing `(M,)` radians at those knots and facing_keys `(K,)`
+    at the keys (the planned path is `pelvis_spline` of the keys). cache: answers of
     blocks solved before, kept between calls by the live session.
     Returns the merged knot times `(N,)` and positions `(N, 3)`.
     """
@@ -69,7 +72,7 @@ def optimise_com_path(
     inner_t, starts = _knots(t, free)
     if inner_t.size == 0:
         return t, p
-    planned = PchipInterpolator(t, p, axis=0)(inner_t)
+    planned = pelvis_spline(t, p, facing_keys)(inner_t)
     all_t = np.concatenate([t, inner_t])
     order = np.argsort(all_t, kind="stable")
     all_t = all_t[order]
@@ -79,11 +82,6 @@ def optimise_com_path(
     seconds = all_t * seconds_per_beat
     h_prev = seconds[free_idx] - seconds[free_idx - 1]
     h_next = seconds[free_idx + 1] - seconds[free_idx]
-    turn = yaw(facing)
-    hip = {
-        s: turn.apply(np.tile(rig.rest[rig.legs[s].root] - rig.rest[rig.hips], (inner_t.size, 1)))
-        for s in SIDES
-    }
     comfort = COMFORT_LENGTH * rig.leg_length
     ankle = {s: feet[s][0] for s in SIDES}
     planted = {s: feet[s][1] for s in SIDES}
@@ -101,28 +99,43 @@ def optimise_com_path(
     out = base.copy()
     # each step's knots depend only on its own fixed ends: solve the steps in
     # blocks (the steps starting in one CHUNK_BEATS stretch of the score), each
-    # one small, dense, deterministic problem, in coordinates relative to the
-    # floor point of the key before it. A block whose inputs (so relative) are
-    # those of the same block in the last call (the live session's cache: a
-    # changed step shifts the later ones along the floor) reuses that answer
-    # moved the same way; so does a block whose inputs, rounded, were solved
-    # before (an undo)
+    # one small, dense, deterministic problem, in its own frame (below). A block
+    # whose inputs (so relative) are those of the same block in the last call
+    # (the live session's cache: a changed step shifts the later ones along the
+    # floor, a changed turn turns them) reuses that answer moved the same way;
+    # so does a block whose inputs, rounded, were solved before (an undo)
     owner = np.floor(starts / CHUNK_BEATS)
     buckets, first = np.unique(owner, return_index=True)  # owner is sorted
     counts = np.diff(np.append(first, n_all))
     block_of = np.repeat(np.arange(buckets.size), counts)
     k0 = first[block_of]  # each knot's block's first knot
     origin = base[free_idx[k0] - 1] * np.array([1.0, 0.0, 1.0])
+    # each block in its own frame: from the floor point of the key before it,
+    # facing the way the dancer faces at its first knot (the energy is the same
+    # turned about the vertical, so a block turned with all its inputs, as after
+    # an edited turn, has the answer of the last call, turned)
+    to_block = yaw_matrix(-facing[k0])
+    to_world = transpose(to_block)
+
+    def local(v: np.ndarray) -> np.ndarray:
+        return apply(to_block, v - origin)
+
+    rest = {s: rig.rest[rig.legs[s].root] - rig.rest[rig.hips] for s in SIDES}
+    hip = {s: apply(yaw_matrix(facing - facing[k0]), rest[s]) for s in SIDES}
+    planned_here = local(planned)
+    before_here = local(base[free_idx - 1])
+    after_here = local(base[free_idx + 1])
+    ankle_here = {s: local(ankle[s]) for s in SIDES}
     prev_var, next_var = var_of[free_idx - 1], var_of[free_idx + 1]
     features = np.column_stack(
         [
-            planned - origin,
-            base[free_idx - 1] - origin,
-            base[free_idx + 1] - origin,
+            planned_here,
+            before_here,
+            after_here,
             c_prev,
             c_next,
             *(hip[s] for s in SIDES),
-            *(ankle[s] - origin for s in SIDES),
+            *(ankle_here[s] for s in SIDES),
         ]
     )
     flags = np.column_stack(
@@ -136,18 +149,17 @@ def optimise_com_path(
         nv = next_var[sel] - first[b]
         pv[prev_var[sel] < 0] = -1
         nv[next_var[sel] < 0] = -1
-        o = origin[sel[0]]
         block = _Block(
-            planned[sel] - o,
-            base[free_idx[sel] - 1] - o,
-            base[free_idx[sel] + 1] - o,
+            planned_here[sel],
+            before_here[sel],
+            after_here[sel],
             pv,
             nv,
             c_prev[sel],
             c_here[sel],
             c_next[sel],
             {s: hip[s][sel] for s in SIDES},
-            {s: ankle[s][sel] - o for s in SIDES},
+            {s: ankle_here[s][sel] for s in SIDES},
             {s: planted[s][sel] for s in SIDES},
             {s: single[s][sel] for s in SIDES},
             {s: omega2[s][sel] for s in SIDES},
@@ -176,7 +188,7 @@ def optimise_com_path(
         answers[sel] = x.reshape(-1, 3)
     if cache is not None:
         cache[_LAST] = (buckets, first, counts, features, flags, comfort, answers)
-    out[free_idx] = answers + origin
+    out[free_idx] = apply(to_world, answers) + origin
     return all_t, out
 
 
@@ -295,6 +307,55 @@ class _Block:
             jac[r[has_prev], 3 * self.prev_var[has_prev] + c] += (w * self.c_prev)[has_prev]
             jac[r[has_next], 3 * self.next_var[has_next] + c] += (w * self.c_next)[has_next]
         return jac
+
+
+def pelvis_spline(t: np.ndarray, p: np.ndarray, facing: np.ndarray) -> CubicHermiteSpline:
+    """The pelvis path through keys at beats `t` `(K,)`, positions `p` `(K, 3)`,
+    where the dancer faces `facing` `(K,)` radians about +y: SciPy's PCHIP rule
+    (Fritsch–Carlson: monotone, no overshoot) applied at each key in the
+    dancer's own frame there (forward, up, sideways) instead of the world's,
+    then evaluated as scipy's cubic Hermite spline.
+
+    With the facing 0 at every key this is scipy's PchipInterpolator. Unlike it,
+    turning the keys and the facing about the vertical turns the path with them:
+    the path does not depend on which way the room's axes point (which is what
+    lets the live session turn what follows an edited turn instead of solving it
+    again)."""
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(p, dtype=float)
+    if t.size < 2:
+        raise ValueError("a pelvis path needs two keys")
+    h = np.diff(t)
+    m = np.diff(p, axis=0) / h[:, None]  # each interval's slope, world frame
+    if t.size == 2:
+        return CubicHermiteSpline(t, p, np.stack([m[0], m[0]]), axis=0)
+    to_key = yaw_matrix(-np.asarray(facing, dtype=float))  # world → the key's frame
+    # at each key k, its two neighbouring slopes in its own frame
+    before = np.empty_like(p)
+    after = np.empty_like(p)
+    before[1:] = apply(to_key[1:], m)
+    after[:-1] = apply(to_key[:-1], m)
+    d = np.zeros_like(p)  # derivatives in the key's frame
+    a, b = before[1:-1], after[1:-1]
+    h0, h1 = h[:-1, None], h[1:, None]
+    w1, w2 = 2 * h1 + h0, h1 + 2 * h0
+    same_way = (np.sign(a) == np.sign(b)) & (a != 0) & (b != 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mean = (w1 + w2) / (w1 / np.where(same_way, a, 1.0) + w2 / np.where(same_way, b, 1.0))
+    d[1:-1] = np.where(same_way, mean, 0.0)
+    # the ends: a one-sided three-point estimate, kept to the shape (as scipy's)
+    d[0] = _end_slope(h[0], h[1], after[0], apply(to_key[:1], m[1:2])[0])
+    d[-1] = _end_slope(h[-1], h[-2], before[-1], apply(to_key[-1:], m[-2:-1])[0])
+    return CubicHermiteSpline(t, p, apply(transpose(to_key), d), axis=0)
+
+
+def _end_slope(h0: float, h1: float, m0: np.ndarray, m1: np.ndarray) -> np.ndarray:
+    """An end key's derivative from its interval's slope `m0` and the next one's
+    `m1` (both in the key's frame): PCHIP's one-sided estimate."""
+    d = ((2 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+    d = np.where(np.sign(d) != np.sign(m0), 0.0, d)
+    steep = (np.sign(m0) != np.sign(m1)) & (np.abs(d) > 3 * np.abs(m0))
+    return np.where(steep, 3 * m0, d)
 
 
 def _knots(t: np.ndarray, free: list[bool]) -> tuple[np.ndarray, np.ndarray]:

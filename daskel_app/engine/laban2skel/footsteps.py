@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 from operator import attrgetter
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
-from daskel_app.engine.laban2skel.com_path import knot_times, optimise_com_path
+from daskel_app.engine.laban2skel.com_path import knot_times, optimise_com_path, pelvis_spline
+from daskel_app.engine.laban2skel.geometry import yaw_matrix
 from daskel_app.engine.laban2skel.rig import SIDES, Rig
 from daskel_app.notation.score import Movement, Score
 from daskel_app.notation.symbols import (
@@ -316,13 +316,14 @@ class _Planner:
             free,
             feet,
             samples.facing,
+            facing_at(p, np.asarray(t, dtype=float)),
             self.rig,
             self.score.seconds_per_beat,
             self.cache,
         )
         p.pelvis_t = knots_t.tolist()
         p.pelvis_p = list(knots_p)
-        spline = PchipInterpolator(knots_t, knots_p, axis=0, extrapolate=True)
+        spline = pelvis_spline(knots_t, knots_p, facing_at(p, knots_t))
         _keep(p, "pelvis", (p.pelvis_t, p.pelvis_p), (knots_t, knots_p, spline))
 
     def _flight(self, t0: float, t1: float) -> None:
@@ -689,17 +690,46 @@ _POSITIONS = ("centre", "pelvis")  # arrays moved by a translation (and the feet
 _LISTS = ("pelvis_t", "pelvis_p", "facing_t", "facing_v", "flights", "steps", "weight", "free")
 
 
-def _moved_segments(segments: list[FootSegment], d: np.ndarray) -> list[FootSegment]:
-    """Copies of foot segments moved by `d` `(3,)` metres along the floor."""
+def _moved_segments(segments: list[FootSegment], turn: float, d: np.ndarray) -> list[FootSegment]:
+    """Copies of foot segments turned by `turn` radians about the vertical
+    through the origin, then moved by `d` `(3,)` metres along the floor."""
     if not segments:
         return []
-    p0 = list(np.array([g.p0 for g in segments]) + d)
-    p1 = list(np.array([g.p1 for g in segments]) + d)
+    rows = _moved_rows(
+        {
+            "p0": np.array([g.p0 for g in segments]),
+            "p1": np.array([g.p1 for g in segments]),
+            "yaw0": np.array([g.yaw0 for g in segments]),
+            "yaw1": np.array([g.yaw1 for g in segments]),
+            "bow": np.array([g.bow for g in segments]),
+        },
+        turn,
+        d,
+    )
     new = FootSegment.__new__
     out = [new(FootSegment) for _ in segments]  # copies, without copy.copy's overhead
-    for moved, g, a, b in zip(out, segments, p0, p1, strict=True):
+    # headings as Python floats (as the planner makes them), points as arrays
+    columns = [rows[k].tolist() if rows[k].ndim == 1 else list(rows[k]) for k in _MOVED_FIELDS]
+    for moved, g, *values in zip(out, segments, *columns, strict=True):
         fields = g._src.__dict__ if type(g) is _MovedSegment else g.__dict__
-        moved.__dict__ = dict(fields, p0=a, p1=b)
+        moved.__dict__ = dict(fields, **dict(zip(_MOVED_FIELDS, values, strict=True)))
+    return out
+
+
+# what moving a foot segment changes (the rest of it stays)
+_MOVED_FIELDS = ("p0", "p1", "yaw0", "yaw1", "bow")
+
+
+def _moved_rows(rows: dict[str, np.ndarray], turn: float, d: np.ndarray) -> dict[str, np.ndarray]:
+    """Rows of `_segment_arrays` (at least `_MOVED_FIELDS`) turned by `turn`
+    about the vertical through the origin, then moved by `d`."""
+    out = dict(rows)
+    out["p0"] = _turn_points(rows["p0"], turn) + d
+    out["p1"] = _turn_points(rows["p1"], turn) + d
+    if turn:
+        out["yaw0"] = rows["yaw0"] + turn
+        out["yaw1"] = rows["yaw1"] + turn
+        out["bow"] = _turn_points(rows["bow"], turn)
     return out
 
 
@@ -708,9 +738,10 @@ def _sizes(plan: FootstepPlan) -> list[int]:
 
 
 class _MovedSegment(FootSegment):
-    """A foot segment of the last plan moved along the floor, made without
-    copying it: its ground points are rows of the new plan's foot arrays
-    (`_Replay.splice_feet` fills `box` with them), the rest is the original's."""
+    """A foot segment of the last plan moved along the floor (and turned), made
+    without copying it: its ground points, headings and bow are rows of the new
+    plan's foot arrays (`_Replay.splice_feet` fills `box` with them), the rest is
+    the original's."""
 
     def __init__(self, src: FootSegment, box: dict, row: int):  # noqa: D107
         self._src, self._box, self._row = src, box, row
@@ -733,9 +764,9 @@ def _from_box(name: str) -> property:
     return property(lambda self: self._box[name][self._row])
 
 
-for _name in ("t0", "t1", "kind", "yaw0", "yaw1", "releve0", "releve1", "lift", "bow"):
+for _name in ("t0", "t1", "kind", "releve0", "releve1", "lift"):
     setattr(_MovedSegment, _name, _from_src(_name))
-for _name in ("p0", "p1"):
+for _name in _MOVED_FIELDS:
     setattr(_MovedSegment, _name, _from_box(_name))
 
 
@@ -753,18 +784,20 @@ def _old_foot_arrays(old: dict) -> dict[str, dict[str, np.ndarray]] | None:
 
 class _States:
     """The planner's saved states (one before each support group and one after
-    the last), each `(state, sizes, last, shift, grow)`: what to set the planner
-    to, the plan's list lengths and its last pelvis and facing keys then, the
-    translation to add to its positions and the offsets to add to its list
-    lengths. Shifts and offsets are kept as arrays, so that a join moves the
-    whole tail by one addition instead of one new object per state."""
+    the last), each `(state, sizes, last, shift, turn, grow)`: what to set the
+    planner to, the plan's list lengths and its last pelvis and facing keys
+    then, how it has moved since (turned by `turn` radians about the vertical
+    through the origin, then translated by `shift`) and the offsets to add to
+    its list lengths. Moves and offsets are kept as arrays, so that a join moves
+    the whole tail at once instead of making one new object per state."""
 
     def __init__(self, width: int):
         self.base: list[tuple] = []
         self._width = width
-        self._chunks: list[tuple[np.ndarray, np.ndarray]] = []
-        self._zeros = 0  # states saved since the last chunk: no shift, no offsets
+        self._chunks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._zeros = 0  # states saved since the last chunk: not moved, no offsets
         self.shift = np.zeros((0, 3))
+        self.turn = np.zeros(0)
         self.grow = np.zeros((0, width), int)
 
     def __len__(self) -> int:
@@ -772,29 +805,37 @@ class _States:
 
     def __getitem__(self, k: int) -> tuple:
         state, sizes, last = self.base[k]
-        return state, sizes, last, self.shift[k], self.grow[k]
+        return state, sizes, last, self.shift[k], float(self.turn[k]), self.grow[k]
 
     def save(self, state: tuple, sizes: list[int], last: tuple) -> None:
         self.base.append((state, sizes, last))
         self._zeros += 1
 
-    def extend(self, base: list[tuple], shift: np.ndarray, grow: np.ndarray) -> None:
+    def extend(
+        self, base: list[tuple], shift: np.ndarray, turn: np.ndarray, grow: np.ndarray
+    ) -> None:
         self._flush()
         self.base += base
-        self._chunks.append((shift, grow))
+        self._chunks.append((shift, turn, grow))
 
     def freeze(self) -> None:
         """Make the arrays of every state saved (indexing needs it)."""
         self._flush()
         if self._chunks:
             self.shift = np.concatenate([self.shift, *(c[0] for c in self._chunks)])
-            self.grow = np.concatenate([self.grow, *(c[1] for c in self._chunks)])
+            self.turn = np.concatenate([self.turn, *(c[1] for c in self._chunks)])
+            self.grow = np.concatenate([self.grow, *(c[2] for c in self._chunks)])
             self._chunks = []
 
     def _flush(self) -> None:
         if self._zeros:
             n, self._zeros = self._zeros, 0
-            self._chunks.append((np.zeros((n, 3)), np.zeros((n, self._width), int)))
+            self._chunks.append((np.zeros((n, 3)), np.zeros(n), np.zeros((n, self._width), int)))
+
+
+def _turn_points(p: np.ndarray, turn: float) -> np.ndarray:
+    """Points or vectors `(n, 3)` turned by `turn` radians about the vertical."""
+    return p @ yaw_matrix(turn)[0].T if turn else p
 
 
 class _Replay:
@@ -830,7 +871,12 @@ class _Replay:
             self.start, self.suffix = i, k
             old_states = self.old["states"]
             self._restore(old_states[i], self.old["lists"])
-            self.states.extend(old_states.base[:i], old_states.shift[:i], old_states.grow[:i])
+            self.states.extend(
+                old_states.base[:i],
+                old_states.shift[:i],
+                old_states.turn[:i],
+                old_states.grow[:i],
+            )
         # the feet's segments: the old ones up to `prefix`, then planned again, then
         # (once joined) the old ones from `at` to `end` moved by `shift` (`splice_feet`)
         self.prefix = {s: len(planner.plan.feet[s]) if self.old is not None else 0 for s in SIDES}
@@ -851,53 +897,59 @@ class _Replay:
 
     def _restore(self, saved, lists: dict) -> None:
         """Set the planner to a saved state, on the saved plan's lists up to then."""
-        state, sizes, last, shift, grow = saved
-        pl = self.planner
-        for name, value in zip(_STATE, state, strict=True):
-            if isinstance(value, dict):
-                value = dict(value)
-            setattr(pl, name, value)
-        pl.centre = pl.centre + shift
-        pl.pelvis = pl.pelvis + shift
-        pl.feet = {s: p + shift for s, p in pl.feet.items()}
-        plan = pl.plan
+        state, sizes, last, shift, turn, grow = saved
+        self._restore_state_only(saved)
+        plan = self.planner.plan
         n = [a + b for a, b in zip(sizes, grow, strict=True)]
         for name, size in zip(_LISTS, n, strict=False):
             setattr(plan, name, list(lists[name][:size]))
         for s, size in zip(SIDES, n[len(_LISTS) :], strict=True):
             plan.feet[s] = list(lists[f"feet_{s}"][:size])
-        plan.pelvis_p[-1] = last[0] + shift
-        plan.facing_v[-1] = last[1]
+        plan.pelvis_p[-1] = _yaw_apply(turn, last[0]) + shift
+        plan.facing_v[-1] = last[1] + turn
 
-    def _moved(self, saved) -> np.ndarray | None:
-        """The translation taking the saved state to the planner's, if that is
-        all that differs (else None)."""
-        state, sizes, last, shift, grow = saved
+    def _moved(self, saved) -> tuple[float, np.ndarray] | None:
+        """`(turn, shift)`: the turn about the vertical through the origin and
+        then the translation that take the saved state (where it is now) to the
+        planner's, if that is all that differs (else None)."""
+        state, sizes, last, shift, turn, grow = saved
         pl = self.planner
-        d = pl.centre - (state[0] + shift)
+        theta = pl.facing - (state[_STATE.index("facing")] + turn)
+        theta = 0.0 if abs(theta) < 1e-12 else theta
+        whole = turn + theta
+
+        def where(v: np.ndarray) -> np.ndarray:  # a saved position, moved as the planner
+            return _yaw_apply(whole, v) + _yaw_apply(theta, shift)
+
+        d = pl.centre - where(state[0])
         if abs(d[1]) > 1e-12:
             return None
         for name, value in zip(_STATE, state, strict=True):
             now = getattr(pl, name)
             if name in _POSITIONS:
-                if np.any(np.abs(now - (value + shift) - d) > 1e-9):
+                if np.any(np.abs(now - where(value) - d) > 1e-9):
                     return None
             elif name == "feet":
                 for s in SIDES:
-                    if np.any(np.abs(now[s] - (value[s] + shift) - d) > 1e-9):
+                    if np.any(np.abs(now[s] - where(value[s]) - d) > 1e-9):
                         return None
+            elif name == "foot_yaw":
+                if any(abs(now[s] - (value[s] + whole)) > 1e-12 for s in SIDES):
+                    return None
+            elif name == "facing":
+                continue  # theta is its difference
             elif now != value:
                 return None
         plan = pl.plan
-        if np.any(np.abs(plan.pelvis_p[-1] - (last[0] + shift) - d) > 1e-9):
+        if np.any(np.abs(plan.pelvis_p[-1] - where(last[0]) - d) > 1e-9):
             return None
         if (
-            plan.facing_v[-1] != last[1]
+            abs(plan.facing_v[-1] - (last[1] + whole)) > 1e-12
             or plan.pelvis_t[-1] != self.old["lists"]["pelvis_t"][sizes[0] + grow[0] - 1]
             or plan.facing_t[-1] != self.old["lists"]["facing_t"][sizes[2] + grow[2] - 1]
         ):
             return None
-        return d
+        return theta, d
 
     # --- the run ------------------------------------------------------------------------
 
@@ -908,18 +960,20 @@ class _Replay:
         old = self.old
         if old is not None and j > self.start and j >= len(self.keys) - self.suffix:
             k = j + len(old["keys"]) - len(self.keys)
-            d = self._moved(old["states"][k])
-            if d is not None:
-                self._join(k, d)
+            move = self._moved(old["states"][k])
+            if move is not None:
+                self._join(k, *move)
                 return True
         self._save()
         return False
 
-    def _join(self, k: int, d: np.ndarray) -> None:
+    def _join(self, k: int, theta: float, d: np.ndarray) -> None:
+        """From the old plan's group k on, the plan is the old one turned by
+        `theta` about the vertical through the origin, then moved by `d`."""
         old = self.old
         lists = old["lists"]
         saved = old["states"][k]
-        _, sizes, _, _, grow = saved
+        _, sizes, _, _, _, grow = saved
         at = [a + b for a, b in zip(sizes, grow, strict=True)]
         plan = self.planner.plan
         now = _sizes(plan)
@@ -930,39 +984,50 @@ class _Replay:
             back = 1 if name in ("pelvis_t", "pelvis_p", "facing_t", "facing_v") else 0
             rest = lists[name][at[i] - back : ends[i]]
             if name == "pelvis_p" and rest:
-                rest = list(np.array(rest) + d)
+                rest = list(_turn_points(np.array(rest), theta) + d)
+            elif name == "facing_v" and rest and theta:
+                rest = [v + theta for v in rest]
             elif name == "steps" and rest:
-                at_ = list(np.array([st.position for st in rest]) + d)
+                at_ = list(_turn_points(np.array([st.position for st in rest]), theta) + d)
                 moved = [Step.__new__(Step) for _ in rest]  # copies, moved
                 for st, new, p in zip(rest, moved, at_, strict=True):
-                    new.__dict__ = dict(st.__dict__, position=p)
+                    new.__dict__ = dict(st.__dict__, position=p, facing=st.facing + theta)
                 rest = moved
             setattr(plan, name, getattr(plan, name)[: now[i] - back] + list(rest))
         for i, side in enumerate(SIDES):
             a, b = at[len(_LISTS) + i], ends[len(_LISTS) + i]
-            self.moved[side] = (len(plan.feet[side]), a, b, d)
+            self.moved[side] = (len(plan.feet[side]), a, b, theta, d)
             old_segments = lists[f"feet_{side}"][a:b]
             if arrays is None:
-                moved = _moved_segments(old_segments, d)
+                moved = _moved_segments(old_segments, theta, d)
             else:  # splice_feet moves their arrays' rows: the segments are views of those
                 moved = _MovedSegment.many(old_segments, self.boxes.setdefault(side, {}))
             plan.feet[side] = plan.feet[side] + moved
         grow_by = np.array(now) - np.array(at)
         states = old["states"]
-        self.states.extend(states.base[k:], states.shift[k:] + d, states.grow[k:] + grow_by)
+        self.states.extend(
+            states.base[k:],
+            _turn_points(states.shift[k:], theta) + d,
+            states.turn[k:] + theta,
+            states.grow[k:] + grow_by,
+        )
         # the state after the last support: the old one, moved
-        state, sizes, last, shift, _ = states[-1]
-        self._restore_state_only((state, sizes, last, shift + d, None))
+        state, sizes, last, shift, turn, _ = states[-1]
+        moved = (state, sizes, last, _yaw_apply(theta, shift) + d, turn + theta, None)
+        self._restore_state_only(moved)
         self.done = True
 
     def _restore_state_only(self, saved) -> None:
-        state, _, _, shift, _ = saved
+        state, _, _, shift, turn, _ = saved
         pl = self.planner
         for name, value in zip(_STATE, state, strict=True):
             setattr(pl, name, dict(value) if isinstance(value, dict) else value)
-        pl.centre = pl.centre + shift
-        pl.pelvis = pl.pelvis + shift
-        pl.feet = {s: p + shift for s, p in pl.feet.items()}
+        pl.centre = _yaw_apply(turn, pl.centre) + shift
+        pl.pelvis = _yaw_apply(turn, pl.pelvis) + shift
+        pl.feet = {s: _yaw_apply(turn, p) + shift for s, p in pl.feet.items()}
+        if turn:
+            pl.facing = pl.facing + turn
+            pl.foot_yaw = {s: a + turn for s, a in pl.foot_yaw.items()}
 
     def finish(self, j: int) -> None:
         """After the supports: save the final state (unless joined) and the plan's
@@ -1002,12 +1067,10 @@ class _Replay:
                 replanned = segments[p : self.moved[s][0]] if s in self.moved else segments[p:]
                 pieces = [_rows(old[s], 0, p), _segment_arrays(replanned)]
                 if s in self.moved:
-                    joined, a, b, d = self.moved[s]
-                    moved = _rows(old[s], a, b)
-                    moved["p0"] = moved["p0"] + d
-                    moved["p1"] = moved["p1"] + d
+                    joined, a, b, theta, d = self.moved[s]
+                    moved = _moved_rows(_rows(old[s], a, b), theta, d)
                     if s in self.boxes:
-                        self.boxes[s].update(p0=moved["p0"], p1=moved["p1"])
+                        self.boxes[s].update({k: moved[k] for k in _MOVED_FIELDS})
                     pieces += [moved, _segment_arrays(segments[joined + b - a :])]
                 value = _joined_rows(pieces)
             _keep(plan, f"feet_{s}", (segments,), value)
@@ -1102,10 +1165,18 @@ def _pelvis_path(plan: FootstepPlan):
     def make():
         pt = np.array(plan.pelvis_t)
         pp = np.array(plan.pelvis_p)
-        spline = PchipInterpolator(pt, pp, axis=0, extrapolate=True) if len(pt) >= 2 else None
+        spline = pelvis_spline(pt, pp, facing_at(plan, pt)) if len(pt) >= 2 else None
         return pt, pp, spline
 
     return _cached(plan, "pelvis", (plan.pelvis_t, plan.pelvis_p), make)
+
+
+def facing_at(plan: FootstepPlan, beats: np.ndarray) -> np.ndarray:
+    """The facing `(n,)` radians about +y at `beats` (linear between its keys)."""
+    ft, fv = plan.facing_t, plan.facing_v
+    if len(ft) < 2:
+        return np.full(np.shape(beats), float(fv[0]))
+    return np.interp(beats, np.array(ft), np.array(fv))
 
 
 def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> SupportSamples:
@@ -1119,9 +1190,7 @@ def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> S
             at = spline(np.clip(beats, pt[0], pt[-1]))
         else:
             at = np.tile(pp[0], (beats.size, 1))
-    ft = np.array(plan.facing_t)
-    fv = np.array(plan.facing_v)
-    facing = np.interp(beats, ft, fv) if len(ft) >= 2 else np.full(beats.size, fv[0])
+    facing = facing_at(plan, beats)
     rise = np.zeros(beats.size)
     for t0, t1, h in plan.flights:
         inside = (beats > t0) & (beats < t1)

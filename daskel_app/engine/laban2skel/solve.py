@@ -319,6 +319,7 @@ def leg_gesture_weight(score: Score, side: str, beats: np.ndarray) -> np.ndarray
     supports = score.for_part(f"support_{side}")
     starts = [s.start for s in supports]
     first, last = float(beats.min()), float(beats.max())
+    ordered = bool(np.all(beats[1:] >= beats[:-1]))
     # the gestures whose next support is over before these beats come first (the
     # supports do not overlap): skip them all at once
     over = bisect.bisect_left([s.start + 0.4 * s.duration for s in supports], first)
@@ -334,12 +335,21 @@ def leg_gesture_weight(score: Score, side: str, beats: np.ndarray) -> np.ndarray
             continue  # over before these beats
         end = np.inf if nxt is None else nxt.start
         ramp = min(m.duration, end - m.start, LIFT_BEATS)
-        on = np.clip((beats - m.start) / max(ramp, 1e-9), 0, 1)
-        if nxt is None:
-            off = np.zeros_like(beats)
+        # the gesture weighs from its start until its next support has brought the
+        # leg down: only the beats in between (all of them, if not in order)
+        if ordered:
+            lo = int(np.searchsorted(beats, m.start, side="left"))
+            down = np.inf if nxt is None else nxt.start + 0.4 * nxt.duration
+            hi = int(np.searchsorted(beats, down, side="right"))
         else:
-            off = np.clip((beats - nxt.start) / (0.4 * nxt.duration), 0, 1)
-        w = np.maximum(w, np.where(beats >= m.start, on * (1 - off), 0.0))
+            lo, hi = 0, beats.size
+        b = beats[lo:hi]
+        on = np.clip((b - m.start) / max(ramp, 1e-9), 0, 1)
+        if nxt is None:
+            off = np.zeros_like(b)
+        else:
+            off = np.clip((b - nxt.start) / (0.4 * nxt.duration), 0, 1)
+        np.maximum(w[lo:hi], np.where(b >= m.start, on * (1 - off), 0.0), out=w[lo:hi])
     return w * w * (3 - 2 * w)
 
 
@@ -432,7 +442,8 @@ class LegPoses:
     `(n, 3, 3, 3)` the hip, knee and ankle local rotation matrices of the IK
     solution (meaningful where the weight is under 1) and ik_quat `(n, 3, 4)`
     the same as quaternions; toes: side → `(n, 4)` the toe's local rotation
-    (None without a toe joint)."""
+    (None without a toe joint); facing: `(n,)` the facing, radians about +y
+    (hips is its rotation)."""
 
     root: np.ndarray
     hips: np.ndarray
@@ -441,6 +452,7 @@ class LegPoses:
     ik: dict[str, np.ndarray]
     ik_quat: dict[str, np.ndarray]
     toes: dict[str, np.ndarray | None]
+    facing: np.ndarray
 
     def rows(self, sel) -> LegPoses:
         """The same at a subset of the frames (a slice or a mask)."""
@@ -452,13 +464,27 @@ class LegPoses:
             {s: m[sel] for s, m in self.ik.items()},
             {s: q[sel] for s, q in self.ik_quat.items()},
             {s: None if t is None else t[sel] for s, t in self.toes.items()},
+            self.facing[sel],
         )
+
+    def move(self, sel, turn: float, shift: np.ndarray) -> None:
+        """Turn the frames `sel` by `turn` radians about the vertical through the
+        origin, then translate them by `shift` `(3,)` (what a changed turn or step
+        does to everything after it). The legs' local rotations stay."""
+        if turn:
+            self.root[sel] = self.root[sel] @ yaw_matrix(turn)[0].T
+            self.facing[sel] += turn
+            hips = yaw(self.facing[sel])
+            self.hips[sel] = hips.as_quat()
+            self.hips_world[sel] = hips.as_matrix()
+        self.root[sel] += shift
 
     def put(self, sel, other: LegPoses) -> None:
         """Write `other` into the frames `sel`."""
         self.root[sel] = other.root
         self.hips[sel] = other.hips
         self.hips_world[sel] = other.hips_world
+        self.facing[sel] = other.facing
         for s in self.weights:
             self.weights[s][sel] = other.weights[s]
             self.ik[s][sel] = other.ik[s]
@@ -611,7 +637,8 @@ def support_legs(
             ik_quat[s][need[s]] = quats[start : start + c]
             start += c
     toe_quats = {s: None if toes[s] is None else toes[s].as_quat() for s in SIDES}
-    return LegPoses(root, hips.as_quat(), hips_world, weights, ik, ik_quat, toe_quats)
+    facing = np.array(samples.facing, dtype=float)
+    return LegPoses(root, hips.as_quat(), hips_world, weights, ik, ik_quat, toe_quats, facing)
 
 
 def finish_legs(rig: Rig, legs: LegPoses, local: np.ndarray) -> None:
