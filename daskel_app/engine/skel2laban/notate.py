@@ -10,9 +10,14 @@
 4. Articulated-joint selection: distal parts (lower arm, hand, lower leg) write
    a symbol only where they move independently of the whole limb: where they
    bend away from the segment above (by half a 45° cell or more) or come back
-   to it while that segment stays. A segment carried along by its distal part
-   (an elbow or wrist at its limit) is not written: the lower part's symbol
-   brings it there.
+   to it while that segment stays, and, where the segment above writes
+   nothing, only where the joints' motion vectors say the distal part moved
+   on its own (articulated.py: the 45° rule, its threshold clustered per
+   capture); a distal part the whole limb carried across a cell boundary is
+   not written. A new symbol above a bent distal part restates it (Laban2Skel
+   resets it to follow). A segment carried along by its distal part (an elbow
+   or wrist at its limit) is not written: the lower part's symbol brings it
+   there.
 5. Supports (supports.py): steps, levels, pivots and flights from foot contact.
 6. A movement runs from one keyframe to the next; a part whose state does not
    change writes nothing (a hold), and a part that keeps moving within the same
@@ -27,6 +32,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from daskel_app.engine.skel2laban.articulated import LIMB_PARTS, independent_motion
 from daskel_app.engine.skel2laban.body import SIDES, BodySignals, read_signals
 from daskel_app.engine.skel2laban.keyframes import (
     SMOOTH_SECONDS,
@@ -57,6 +63,7 @@ FOLLOW = 0  # the state of a distal part that continues the segment above it
 INDEPENDENT_BEND = math.radians(22.5)  # half a cell: a distal part bends on its own
 ELBOW_LIMIT = math.radians(150.0)  # an elbow or knee bends no further
 WRIST_LIMIT = math.radians(80.0)
+DRAG_MARGIN = math.radians(20.0)  # a joint this near its limit may have been pulled there
 MOVED = math.radians(10.0)  # travel within a cell that lengthens the last movement
 BEAT_GRID = 8  # beats are written to 1/8 beat
 
@@ -268,6 +275,10 @@ def _notate_gestures(
     codes = {p: quantize_direction(local[p]) for p in units}
     travel = {p: _interval_travel(units[p], frames) for p in units}
     free = _free_legs(sig, frames)
+    limbs = {p for pair in LIMB_PARTS.items() for p in (pair[0], pair[1][0])}
+    own, _ = independent_motion(
+        {p: part_frame(sig, sig.lines[p][frames], frames) for p in limbs}, free
+    )
     k = frames.size
     starting: dict[str, int] = {}
     state: dict[str, int] = {}
@@ -289,6 +300,7 @@ def _notate_gestures(
         if i % 64 == 0:
             progress(i / k)
         wrote: dict[str, bool] = {}
+        pulled: dict[str, bool] = {}
         for p in PROXIMAL:
             c = int(codes[p][i])
             if p.startswith("leg_") and not free[p.rsplit("_", 1)[1]][i]:
@@ -296,6 +308,7 @@ def _notate_gestures(
                 wrote[p] = False
                 continue
             dragged = _dragged(p, i, local, part(p).target_vector(state[p]))
+            pulled[p] = dragged
             if c != state[p] and not dragged:
                 _direction(w, p, c, i, twisted)
                 state[p] = c
@@ -305,9 +318,9 @@ def _notate_gestures(
                     w.extend(p, i)
                 wrote[p] = False
         for p in ("lower_arm_left", "lower_arm_right", "lower_leg_left", "lower_leg_right"):
-            _distal(p, i, codes, local, state, wrote, w, twisted, free)
+            _distal(p, i, codes, local, state, wrote, w, twisted, free, own, pulled)
         for p in ("hand_left", "hand_right"):
-            _distal(p, i, codes, local, state, wrote, w, twisted, free)
+            _distal(p, i, codes, local, state, wrote, w, twisted, free, own, pulled)
     return starting
 
 
@@ -321,7 +334,11 @@ def _effective(p: str, i: int, codes: dict, state: dict) -> int:
 def _dragged(p: str, i: int, local: dict, prev: np.ndarray | None) -> bool:
     """True where `p` moved only because a distal part pulled it (articulated-joint
     selection, distal first): a part below it that bends on its own points further
-    from `p`'s last written direction `prev` than the joints between them can bend."""
+    from `p`'s last written direction `prev` than the joints between them can bend,
+    and those joints are at their limit (within DRAG_MARGIN): a pull leaves `p`
+    as near its old direction as the joints allow, so a part that went further
+    on its own (an arm raised forward under a forearm pointing up) was not
+    dragged."""
     if prev is None:
         return False
     reach = 0.0
@@ -332,7 +349,8 @@ def _dragged(p: str, i: int, local: dict, prev: np.ndarray | None) -> bool:
             return False
         reach += DISTAL[nxt][1]
         independent = _angle(local[nxt][i], local[below][i]) >= INDEPENDENT_BEND
-        if independent and _angle(local[nxt][i], prev) > reach + math.radians(2.0):
+        beyond = _angle(local[nxt][i], prev) > reach + math.radians(2.0)
+        if independent and beyond and _angle(local[nxt][i], local[p][i]) >= reach - DRAG_MARGIN:
             return True
         below = nxt
 
@@ -347,6 +365,8 @@ def _distal(
     w: _Writer,
     twisted: dict,
     free: dict,
+    own: dict,
+    pulled: dict,
 ) -> None:
     above, _limit = DISTAL[p]
     if p.startswith("lower_leg_") and not free[p.rsplit("_", 1)[1]][i]:
@@ -357,12 +377,19 @@ def _distal(
     bend = _angle(local[p][i], local[above][i])
     prev = part(p).target_vector(_effective(p, i - 1, codes, state))
     if _dragged(p, i, local, prev) and not wrote.get(above, False):
+        pulled[p] = True
         wrote[p] = False
         return
     reset = wrote.get(above, False) or (above in DISTAL and wrote.get(DISTAL[above][0], False))
     if p.startswith("hand_"):
         reset = reset or wrote.get(DISTAL[above][0], False)
     wrote[p] = False
+    stayed = int(codes[above][i]) == int(codes[above][i - 1]) and not pulled.get(above, False)
+    if not reset and stayed and not own[p][i]:
+        # carried by the whole limb: no symbol; it is in that cell from now on
+        if state[p] != FOLLOW:
+            state[p] = c
+        return
     if bend < INDEPENDENT_BEND:
         if reset or state[p] == FOLLOW:
             state[p] = FOLLOW
