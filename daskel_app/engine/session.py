@@ -22,10 +22,10 @@ only what the edit touches (DESIGN.md, "Layers").
   re-solved. The centre-of-mass path optimises again only the blocks whose
   inputs, in each block's own facing frame, are not the last ones
   (com_path.py); the pelvis path's PCHIP is taken in the dancer's frame at
-  each key (com_path.pelvis_spline), so it turns with the dancer too. A support edit that keeps the support's start
-  changes no gesture track (a leg gesture ends where that leg's next support
-  starts): no keyframe is solved, and the frames it poses again get only
-  their pelvis and legs.
+  each key (com_path.pelvis_spline), so it turns with the dancer too. A
+  support edit that keeps the support's start changes no gesture track (a leg
+  gesture ends where that leg's next support starts): no keyframe is solved,
+  and the frames it poses again get only their pelvis and legs.
 
 The result equals a full solve of the edited score (tests check this on random
 edit sequences). Listening to the Score is all it takes: edit the Score, then

@@ -170,9 +170,11 @@ def test_knees_and_elbows_bend_one_way_within_their_limit():
 
 
 def test_a_planted_supporting_foot_does_not_slide():
-    # flat on the floor, the ball of the foot stays put (during a heel strike
-    # the heel does, see below)
-    from daskel_app.engine.laban2skel.footsteps import plan_footsteps, sample_plan
+    # flat on the floor and bearing the weight, the ball of the foot stays put
+    # (during a heel strike the heel does, see below). A foot the weight is
+    # leaving (from the other foot's landing to the step's end) is no longer
+    # held: where the leg cannot reach it, it is lifted, not stood on
+    from daskel_app.engine.laban2skel.footsteps import bearing, plan_footsteps, sample_plan
 
     for name in ["two-step-walk", "cha-cha", "waltz-box"]:
         score, motion = bundled(name)
@@ -187,7 +189,7 @@ def test_a_planted_supporting_foot_does_not_slide():
                 if seg.kind != "planted" or seg.releve0 != seg.releve1:
                     continue
                 sel = (beats >= seg.t0 + 1e-9) & (beats <= seg.t1 - 1e-9)
-                sel &= samples.toe_up[side] <= 0.0
+                sel &= (samples.toe_up[side] <= 0.0) & (bearing(plan, side, beats) >= 1.0)
                 if sel.sum() < 2:
                     continue
                 xz = p[sel][:, toe][:, [0, 2]]
@@ -564,3 +566,30 @@ def test_the_pelvis_path_is_scipys_pchip_facing_the_room_and_turns_with_the_danc
             np.testing.assert_allclose(
                 turned[hold], np.tile(p[1] @ turn.T, (hold.sum(), 1)), atol=1e-12
             )
+
+
+def test_a_free_foot_left_on_the_floor_does_not_hold_the_pelvis_down():
+    # after a step the weight is on the new foot: the foot it left is free, and
+    # where it lies out of reach it is lifted, not stood on. A middle step ends
+    # on a (nearly) straight supporting leg, whatever step came before it (a
+    # step back after a crossing step sank the pelvis to 0.70 m, a squat), and
+    # the low version of the same step shows its plié below it
+    from daskel_app.engine.laban2skel.rig import Rig
+
+    def second_step(first: int, code: int):
+        score = Score(title="two steps")
+        score.add(Movement("support_right", first, 0, 1))
+        score.add(Movement("support_left", code, 1, 1))
+        motion = score_to_motion(score)
+        names = motion.skeleton.names
+        end = int(round(2 * score.seconds_per_beat * motion.fps))  # the step's end
+        p = motion.world_positions()[end]
+        leg = np.linalg.norm(p[names.index("LeftUpLeg")] - p[names.index("LeftFoot")])
+        return leg / Rig(motion.skeleton).leg_length, p[names.index("Hips"), 1]
+
+    for first in (10, 8, 11, 13, 15, 17):
+        for middle in range(11, 19):
+            straight, hips = second_step(first, middle)
+            assert straight > 0.95, (first, middle, straight)
+            _, low_hips = second_step(first, middle + 9)
+            assert hips - low_hips > 0.05, (first, middle, hips, low_hips)

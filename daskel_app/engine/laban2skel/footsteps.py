@@ -58,6 +58,7 @@ FLIGHT_LEAP_GAIN = 0.8  # a leap or running step is up to this much longer than 
 FLIGHT_HOP_GAIN = 0.25  # a hop, much less
 FLIGHT_FULL_SECONDS = 0.4  # flight time that gives the full gain
 REACH = 0.995  # fraction of the leg length a supporting leg may stretch to
+CONTACT = 0.6  # the fraction of a step from the weight at which the stepping foot comes down
 HEEL_STRIKE = math.radians(15.0)  # toes raised when the heel strikes the floor
 SWING_TOE_UP = 0.35  # the last fraction of a swing, in which the toes rise
 HEEL_TO_FLAT = 0.3  # the first fraction of a planted stretch, in which the foot rolls flat
@@ -424,7 +425,7 @@ class _Planner:
                     lift_at = a
                 elif s in self.weight:
                     lift_at = a + 0.2 * d  # first the weight shifts to the other foot
-                    t_contact = a + 0.6 * d
+                    t_contact = a + CONTACT * d
                 else:
                     lift_at = a
                     t_contact = a + 0.5 * d
@@ -1177,6 +1178,62 @@ def facing_at(plan: FootstepPlan, beats: np.ndarray) -> np.ndarray:
     if len(ft) < 2:
         return np.full(np.shape(beats), float(fv[0]))
     return np.interp(beats, np.array(ft), np.array(fv))
+
+
+def bearing(plan: FootstepPlan, side: str, beats: np.ndarray) -> np.ndarray:
+    """How much of the weight the foot on `side` bears at `beats` `(n,)`: 0 or
+    1, but while a step takes the weight off it, from 1 where the stepping foot
+    comes down (CONTACT of the step) to 0 at the step's end, where the weight
+    has gone over (a foot so released no longer holds the pelvis down: where
+    it is out of reach it is lifted, not stood on)."""
+    times, sets = _weight_arrays(plan, side)
+    beats = np.asarray(beats, dtype=float)
+    if times.size == 0:  # no support after the starting position's, on both feet
+        return np.ones(beats.shape)
+    # the weight set in force at each beat: the last entry at or before it
+    at = np.searchsorted(times, beats, side="right") - 1
+    out = np.where(at >= 0, sets[np.maximum(at, 0)], 1.0)
+    # a step that takes the weight off this foot: the next entry drops it
+    starts, ends = _releases(plan, side)
+    if ends.size:
+        k = np.searchsorted(ends, beats, side="left")
+        inside = k < ends.size
+        k = np.minimum(k, ends.size - 1)
+        inside &= beats >= starts[k]
+        ramp = np.clip((ends[k] - beats) / np.maximum(ends[k] - starts[k], 1e-9), 0.0, 1.0)
+        out = np.where(inside, np.minimum(out, ramp), out)
+    return out
+
+
+def _weight_arrays(plan: FootstepPlan, side: str) -> tuple[np.ndarray, np.ndarray]:
+    """The plan's weight entries as times `(m,)` and whether `side` bears weight from each."""
+
+    def make():
+        times = np.array([t for t, _ in plan.weight], dtype=float)
+        sets = np.array([side in w for _, w in plan.weight], dtype=float)
+        return times, sets
+
+    return _cached(plan, f"weight_{side}", (plan.weight,), make)
+
+
+def _releases(plan: FootstepPlan, side: str) -> tuple[np.ndarray, np.ndarray]:
+    """The steps `(starts, ends)` that take the weight off the foot on `side`:
+    a weight entry without it after one with it, at the end of a step of the plan."""
+
+    def make():
+        times, sets = _weight_arrays(plan, side)
+        steps = np.array(plan.free, dtype=float).reshape(-1, 2)
+        if times.size < 2 or steps.size == 0:
+            return np.zeros(0), np.zeros(0)
+        off = np.flatnonzero((sets[:-1] == 1.0) & (sets[1:] == 0.0)) + 1
+        ends = times[off]
+        i = np.clip(np.searchsorted(steps[:, 1], ends - 1e-9), 0, len(steps) - 1)
+        found = np.abs(steps[i, 1] - ends) < 1e-9
+        # the weight goes over once the stepping foot is down
+        a, b = steps[i[found], 0], ends[found]
+        return a + CONTACT * (b - a), b
+
+    return _cached(plan, f"releases_{side}", (plan.weight, plan.free), make)
 
 
 def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> SupportSamples:

@@ -24,6 +24,7 @@ from scipy.spatial.transform import Rotation, RotationSpline
 from daskel_app.engine.laban2skel.footsteps import (
     REACH,
     FootstepPlan,
+    bearing,
     plan_footsteps,
     sample_plan,
 )
@@ -582,7 +583,9 @@ def support_legs(
             ankle, foot, toe = _foot_pose(rig, s, samples.ground[s], samples.yaw[s], heel, up)
         ankle[:, 1] += samples.lift[s]
         ankles[s], feet[s], toes[s] = ankle, foot, toe
-    # keep planted feet in reach: lower the pelvis where a leg would still overstretch
+    # keep the feet that bear weight in reach: lower the pelvis where a leg would
+    # still overstretch, as much as the foot bears (a foot the weight has left is
+    # lifted off the floor instead: the leg reaches toward it, straight)
     for s in SIDES:
         hip = root + apply(hips_world, hip_offsets[s])
         d = ankles[s] - hip
@@ -590,7 +593,7 @@ def support_legs(
         need = np.sqrt(np.clip(limit * limit - horizontal**2, 0.0, None))
         too_far = norm(d) > limit
         drop = np.where(too_far & down[s], (hip[:, 1] - ankles[s][:, 1]) - need, 0.0)
-        root[:, 1] -= np.maximum(drop, 0.0)
+        root[:, 1] -= np.maximum(drop, 0.0) * bearing(plan, s, beats)
     legs = [rig.legs[s] for s in SIDES]
     need = {s: weights[s] < 1.0 for s in SIDES}  # the leg is (partly) on the floor
     counts = [int(need[s].sum()) for s in SIDES]
