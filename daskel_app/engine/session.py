@@ -34,6 +34,7 @@ call `update()`.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -568,19 +569,25 @@ def _open_leg_gesture(score: Score, change: ScoreChange) -> float:
         if m is None or not m.part.startswith("support_"):
             continue
         side = m.part.rsplit("_", 1)[1]
-        gestures = score.for_part(f"leg_{side}") + score.for_part(f"lower_leg_{side}")
-        if not gestures:
-            continue
-        starts = np.array([g.start for g in gestures])
-        ends = np.array([g.end for g in gestures])
-        lifting = (starts <= m.start) & (ends >= m.start - 1e-9)
-        if np.any(lifting):
-            out = min(out, float(starts[lifting].min()))
-        # gestures before this support, whose weight lasted until it
-        earlier = starts[starts < m.start]
-        if earlier.size:
-            out = min(out, float(earlier.max()))
+        latest = -math.inf  # the last gesture before this support, whose weight lasted until it
+        for name in (f"leg_{side}", f"lower_leg_{side}"):
+            # a column's movements do not overlap and are sorted by start: only
+            # the last two starting by the support's start can be lifting then
+            column = score.for_part(name)
+            i = bisect.bisect_right(column, m.start, key=_start)
+            for g in column[max(i - 2, 0) : i]:
+                if g.end >= m.start - 1e-9:
+                    out = min(out, g.start)
+            j = bisect.bisect_left(column, m.start, key=_start)
+            if j:
+                latest = max(latest, column[j - 1].start)
+        if latest > -math.inf:
+            out = min(out, latest)
     return out
+
+
+def _start(m) -> float:
+    return m.start
 
 
 def _plan_difference(
