@@ -7,7 +7,8 @@ times, as medians of several runs:
 
 - DASKEL: `read_bvh` then `Motion.world_positions()`; each alone; the writer;
 - bvhio: `readAsHierarchy`, then every joint's `PositionWorld` on every frame;
-- bvh: `Bvh(text)` and every frame's channel values as floats;
+- bvh: `Bvh(text)` alone (its parse: the issue's peer), and with every frame's
+  channel values as floats;
 - DASKEL's peak memory while loading (tracemalloc) against the arrays it keeps.
 
 Run from the repository root:
@@ -93,10 +94,15 @@ def bvhio_world_positions(path: Path) -> np.ndarray:
     return positions
 
 
-def bvh_package_floats(path: Path) -> list[list[float]]:
+def bvh_package_parse(path: Path):
+    """The `bvh` package's parse alone (its frames stay strings)."""
     import bvh
 
-    mocap = bvh.Bvh(path.read_text())
+    return bvh.Bvh(path.read_text())
+
+
+def bvh_package_floats(path: Path) -> list[list[float]]:
+    mocap = bvh_package_parse(path)
     return [[float(value) for value in frame] for frame in mocap.frames]
 
 
@@ -135,6 +141,7 @@ def main() -> None:
         ours_read, _ = median_seconds(lambda: read_bvh(path), args.repeat)
         ours_fk, _ = median_seconds(motion.world_positions, args.repeat)
         ours_write, _ = median_seconds(lambda: format_bvh(motion), max(3, args.repeat // 3))
+        parse_time, _ = median_seconds(lambda: bvh_package_parse(path), args.peer_repeat)
         bvh_time, _ = median_seconds(lambda: bvh_package_floats(path), args.peer_repeat)
         bvhio_time, reference = median_seconds(
             lambda: bvhio_world_positions(path), args.peer_repeat
@@ -154,12 +161,16 @@ def main() -> None:
         ("DASKEL world_positions (FK)", ours_fk, None),
         ("DASKEL format_bvh (writer)", ours_write, None),
         ("bvhio readAsHierarchy + world positions", bvhio_time, bvhio_time / ours_total),
+        ("bvh Bvh(text): its parse alone", parse_time, parse_time / ours_total),
         ("bvh Bvh(text) + floats of all frames", bvh_time, bvh_time / ours_total),
     ]
     for name, seconds, ratio in rows:
         times = f"{ratio:8.1f}x" if ratio else ""
         print(f"{name:44s} {seconds * 1e3:8.1f} ms {times:>9s}")
-    print(f"bvh parse alone vs DASKEL read_bvh alone: {bvh_time / ours_read:.1f}x")
+    print(
+        f"bvh parse alone vs DASKEL read_bvh + world_positions: {parse_time / ours_total:.1f}x "
+        f"(target 10x); vs DASKEL read_bvh alone: {parse_time / ours_read:.1f}x"
+    )
     print(f"forward kinematics: {joint_frames / ours_fk / 1e6:.1f} million joint-frames per second")
     print(
         f"peak memory of read + FK: {peak / 1e6:.1f} MB for {held / 1e6:.1f} MB of arrays "
