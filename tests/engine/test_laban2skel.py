@@ -593,3 +593,29 @@ def test_a_free_foot_left_on_the_floor_does_not_hold_the_pelvis_down():
             assert straight > 0.95, (first, middle, straight)
             _, low_hips = second_step(first, middle + 9)
             assert hips - low_hips > 0.05, (first, middle, hips, low_hips)
+
+
+def test_a_foot_flexes_just_enough_to_clear_the_floor():
+    # the closed form against a dense search: the least flexion (up to MAX_FLEX)
+    # that brings toe and tip up to the floor
+    from scipy.spatial.transform import Rotation
+
+    from daskel_app.engine.laban2skel.geometry import rotvec_matrix
+    from daskel_app.engine.laban2skel.solve import MAX_FLEX, _flex_to_floor, _lowest_point
+
+    n = 300
+    rng = np.random.default_rng(11)
+    ankle = np.zeros((n, 3))
+    ankle[:, 1] = rng.uniform(0.02, 0.12, n)
+    axis = Rotation.random(n, random_state=3).apply([1.0, 0.0, 0.0])
+    axis[:, 1] *= 0.2
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    foot = Rotation.random(n, random_state=4).as_matrix()
+    points = [np.array([0.0, -0.07, 0.18]), np.array([0.0, -0.05, 0.13])]
+    flex = _flex_to_floor(ankle, axis, foot, points)
+    grid = np.linspace(0.0, MAX_FLEX, 3001)
+    for i in range(n):
+        turned = rotvec_matrix(-axis[i] * grid[:, None]) @ foot[i]
+        up = _lowest_point(np.tile(ankle[i], (grid.size, 1)), turned, points) >= 0.0
+        expected = grid[np.argmax(up)] if up.any() else MAX_FLEX
+        assert abs(flex[i] - expected) <= grid[1], (i, flex[i], expected)

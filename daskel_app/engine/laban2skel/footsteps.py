@@ -16,6 +16,7 @@ about +y (0 faces +z; clockwise turns, toward the right, make it smaller).
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from operator import attrgetter
@@ -1186,54 +1187,39 @@ def bearing(plan: FootstepPlan, side: str, beats: np.ndarray) -> np.ndarray:
     comes down (CONTACT of the step) to 0 at the step's end, where the weight
     has gone over (a foot so released no longer holds the pelvis down: where
     it is out of reach it is lifted, not stood on)."""
-    times, sets = _weight_arrays(plan, side)
     beats = np.asarray(beats, dtype=float)
-    if times.size == 0:  # no support after the starting position's, on both feet
-        return np.ones(beats.shape)
-    # the weight set in force at each beat: the last entry at or before it
-    at = np.searchsorted(times, beats, side="right") - 1
-    out = np.where(at >= 0, sets[np.maximum(at, 0)], 1.0)
-    # a step that takes the weight off this foot: the next entry drops it
-    starts, ends = _releases(plan, side)
-    if ends.size:
-        k = np.searchsorted(ends, beats, side="left")
-        inside = k < ends.size
-        k = np.minimum(k, ends.size - 1)
-        inside &= beats >= starts[k]
-        ramp = np.clip((ends[k] - beats) / np.maximum(ends[k] - starts[k], 1e-9), 0.0, 1.0)
-        out = np.where(inside, np.minimum(out, ramp), out)
+    out = np.ones(beats.shape)
+    weight = plan.weight
+    if not weight or beats.size == 0:  # only the starting position's: both feet
+        return out
+    # the entries in force at these beats, and the first after them (a step that
+    # takes the weight off may have begun before its entry); entries are in time
+    # order, and so are the steps
+    lo = bisect.bisect_right(weight, float(beats.min()), key=_entry_time) - 1
+    hi = bisect.bisect_right(weight, float(beats.max()), key=_entry_time) + 1
+    for k in range(max(lo, 0), min(hi, len(weight))):
+        t, bears = weight[k]
+        end = weight[k + 1][0] if k + 1 < len(weight) else math.inf
+        if side not in bears:
+            out[(beats >= t) & (beats < end)] = 0.0
+        before = weight[k - 1][1] if k > 0 else frozenset(SIDES)
+        if side in before and side not in bears:
+            # released by the step ending at t: 1 → 0 from its stepping foot's landing
+            i = bisect.bisect_left(plan.free, t - 1e-9, key=_step_end)
+            if i < len(plan.free) and abs(plan.free[i][1] - t) < 1e-9:
+                a, b = plan.free[i]
+                start = a + CONTACT * (b - a)
+                ramp = (beats >= start) & (beats < t)
+                out[ramp] = np.minimum(out[ramp], (t - beats[ramp]) / max(t - start, 1e-9))
     return out
 
 
-def _weight_arrays(plan: FootstepPlan, side: str) -> tuple[np.ndarray, np.ndarray]:
-    """The plan's weight entries as times `(m,)` and whether `side` bears weight from each."""
-
-    def make():
-        times = np.array([t for t, _ in plan.weight], dtype=float)
-        sets = np.array([side in w for _, w in plan.weight], dtype=float)
-        return times, sets
-
-    return _cached(plan, f"weight_{side}", (plan.weight,), make)
+def _entry_time(entry: tuple[float, frozenset[str]]) -> float:
+    return entry[0]
 
 
-def _releases(plan: FootstepPlan, side: str) -> tuple[np.ndarray, np.ndarray]:
-    """The steps `(starts, ends)` that take the weight off the foot on `side`:
-    a weight entry without it after one with it, at the end of a step of the plan."""
-
-    def make():
-        times, sets = _weight_arrays(plan, side)
-        steps = np.array(plan.free, dtype=float).reshape(-1, 2)
-        if times.size < 2 or steps.size == 0:
-            return np.zeros(0), np.zeros(0)
-        off = np.flatnonzero((sets[:-1] == 1.0) & (sets[1:] == 0.0)) + 1
-        ends = times[off]
-        i = np.clip(np.searchsorted(steps[:, 1], ends - 1e-9), 0, len(steps) - 1)
-        found = np.abs(steps[i, 1] - ends) < 1e-9
-        # the weight goes over once the stepping foot is down
-        a, b = steps[i[found], 0], ends[found]
-        return a + CONTACT * (b - a), b
-
-    return _cached(plan, f"releases_{side}", (plan.weight, plan.free), make)
+def _step_end(step: tuple[float, float]) -> float:
+    return step[1]
 
 
 def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> SupportSamples:

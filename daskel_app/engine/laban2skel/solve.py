@@ -303,6 +303,15 @@ def refine_keyframes(
     )
 
 
+def _start_of(m) -> float:
+    return m.start
+
+
+def _down_by(m) -> float:
+    """When a support has brought a lifted leg back to the floor."""
+    return m.start + 0.4 * m.duration
+
+
 def leg_gesture_weight(score: Score, side: str, beats: np.ndarray) -> np.ndarray:
     """How much the leg on `side` follows its gesture symbols `(n,)`, 0–1.
 
@@ -313,22 +322,23 @@ def leg_gesture_weight(score: Score, side: str, beats: np.ndarray) -> np.ndarray
     w = np.zeros_like(beats)
     if beats.size == 0:
         return w
-    gestures = sorted(
-        score.for_part(f"leg_{side}") + score.for_part(f"lower_leg_{side}"),
-        key=lambda m: m.start,
-    )
     supports = score.for_part(f"support_{side}")
-    starts = [s.start for s in supports]
     first, last = float(beats.min()), float(beats.max())
     ordered = bool(np.all(beats[1:] >= beats[:-1]))
     # the gestures whose next support is over before these beats come first (the
-    # supports do not overlap): skip them all at once
-    over = bisect.bisect_left([s.start + 0.4 * s.duration for s in supports], first)
-    skip = bisect.bisect_right([m.start for m in gestures], starts[over - 1]) if over else 0
-    for m in gestures[skip:]:
-        if m.start > last:
-            break
-        i = bisect.bisect_left(starts, m.start)
+    # supports do not overlap): skip them all at once; and those starting after
+    # the last beat weigh nothing there (each column is sorted by start)
+    over = bisect.bisect_left(supports, first, key=_down_by)
+    after = supports[over - 1].start if over else -math.inf
+    gestures = []
+    for name in (f"leg_{side}", f"lower_leg_{side}"):
+        column = score.for_part(name)
+        a = bisect.bisect_right(column, after, key=_start_of)
+        b = bisect.bisect_right(column, last, key=_start_of)
+        gestures += column[a:b]
+    gestures.sort(key=_start_of)  # stable: a leg's symbol before a lower leg's
+    for m in gestures:
+        i = bisect.bisect_left(supports, m.start, key=_start_of)
         nxt = supports[i] if i < len(supports) else None
         if nxt is not None and nxt.start <= m.start:
             continue  # the leg steps at once: no gesture
@@ -710,13 +720,8 @@ def _keep_above_floor(
     if np.any(under):
         axis = apply(mid_world[under], [1.0, 0.0, 0.0])
         foot_under = foot_world[under]
-        lo, hi = np.zeros(int(under.sum())), np.full(int(under.sum()), MAX_FLEX)
-        for _ in range(14):
-            mid = 0.5 * (lo + hi)
-            flexed = rotvec_matrix(-axis * mid[:, None]) @ foot_under
-            still = _lowest_point(ankle[under], flexed, points) < 0.0
-            lo, hi = np.where(still, mid, lo), np.where(still, hi, mid)
-        flexed = rotvec_matrix(-axis * hi[:, None]) @ foot_under
+        flex = _flex_to_floor(ankle[under], axis, foot_under, points)
+        flexed = rotvec_matrix(-axis * flex[:, None]) @ foot_under
         out[under, 2] = matrix_quat(transpose(mid_world[under]) @ flexed)
         foot_world = foot_world.copy()
         foot_world[under] = flexed
@@ -746,6 +751,33 @@ def _keep_above_floor(
     )
     out[low] = matrix_quat(np.stack([pose.root, pose.middle, pose.end], axis=1))
     return out
+
+
+def _flex_to_floor(
+    ankle: np.ndarray, axis: np.ndarray, foot_world: np.ndarray, points: list[np.ndarray]
+) -> np.ndarray:
+    """The least flexion `(n,)` radians (a turn by −angle about `axis` `(n, 3)`,
+    at most MAX_FLEX) that brings every foot point (rest offsets from the
+    ankle, turned by `foot_world` `(n, 3, 3)`) up to the floor.
+
+    Turned about a fixed axis, a point's height is A + B cos θ + C sin θ: the
+    three numbers come from its height at 0, π/2 and π (scipy's rotations),
+    and it comes up to the floor where that sinusoid rises through 0."""
+    heights = [
+        ankle[:, 1, None]
+        + np.stack([apply(rotvec_matrix(-axis * a) @ foot_world, v)[:, 1] for v in points], axis=1)
+        for a in (0.0, 0.5 * np.pi, np.pi)
+    ]  # each (n, points)
+    h0, h90, h180 = heights
+    a = 0.5 * (h0 + h180)
+    b = 0.5 * (h0 - h180)
+    c = h90 - a
+    r = np.hypot(b, c)
+    reach = np.divide(-a, r, out=np.full_like(a, np.inf), where=r > 1e-12)
+    rise = np.mod(np.arctan2(c, b) - np.arccos(np.clip(reach, -1.0, 1.0)), 2 * np.pi)
+    # a point already up needs nothing; one that never gets there, all there is
+    angle = np.where(h0 >= 0.0, 0.0, np.where(np.abs(reach) <= 1.0, rise, MAX_FLEX))
+    return np.minimum(angle.max(axis=1), MAX_FLEX)
 
 
 def _lowest_point(
