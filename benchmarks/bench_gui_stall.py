@@ -26,7 +26,8 @@ the 5-minute score (`live.LiveState.solve`, 10 edits) and the GUI thread
 does nothing but tick: how long a single call in the worker (or a garbage
 collection) holds the GIL.
 
-Target (issue #6): no stall over 50 ms. Where the window has the switch
+`--runs N` measures N times (the machine is shared and noisy) and prints the
+medians. Target (issue #6): no stall over 50 ms. Where the window has the switch
 `MainWindow.solve_in_worker`, the routings are measured side by side
 (--mode): `auto`, the default (a short score like the cha-cha on the GUI
 thread, a long one in the worker; docs/editor.md), `gui` (everything on the
@@ -255,11 +256,14 @@ def gil_hold(edits: int = 10) -> float:
     return worst
 
 
-def run(mode: str | None, edits: int, capture: Path, only: list[str]) -> None:
+def run(mode: str | None, edits: int, capture: Path, only: list[str]) -> dict[str, tuple]:
+    """One window per document; per document (open stall, edits' median stall,
+    edits' max stall), seconds."""
     from benchmarks.scores import busy_score
     from daskel_app.notation.formats import save_score
 
     label = f" [--mode {mode}]" if mode else ""
+    figures: dict[str, tuple] = {}
     tmp = Path(tempfile.mkdtemp(prefix="daskel-stall-"))
     busy = tmp / "busy.daskel.json"
     save_score(busy_score(5.0), busy)
@@ -283,11 +287,16 @@ def run(mode: str | None, edits: int, capture: Path, only: list[str]) -> None:
         print(f"  {len(lat)} edits: edit → frame {_ms(lat)}; longest stall {_ms(stalls)}")
         meter.timer.stop()
         _close(w)
+        figures[key] = (stall, statistics.median(stalls), max(stalls))
+    return figures
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.bench_gui_stall")
     parser.add_argument("--edits", type=int, default=30)
+    parser.add_argument(
+        "--runs", type=int, default=1, help="measure this many times; then print the medians"
+    )
     parser.add_argument(
         "--switch-ms", type=float, default=None, help="the GIL switch interval to run with"
     )
@@ -327,8 +336,22 @@ def main(argv: list[str] | None = None) -> int:
         modes: list[str | None] = [None]
     else:
         modes = [m.strip() for m in args.mode.split(",") if m.strip()]
-    for mode in modes:
-        run(mode, args.edits, capture, args.only or ["cha-cha", "busy", "capture"])
+    only = args.only or ["cha-cha", "busy", "capture"]
+    runs: dict[str | None, list[dict]] = {mode: [] for mode in modes}
+    for _ in range(max(args.runs, 1)):
+        for mode in modes:
+            runs[mode].append(run(mode, args.edits, capture, only))
+    if args.runs > 1:
+        print(f"medians of {args.runs} runs (ms): the open's longest stall; the edits' stalls")
+        for mode, figures in runs.items():
+            for key in figures[0]:
+                rows = [f[key] for f in figures]
+                med = [statistics.median(r[i] for r in rows) * 1000 for i in range(3)]
+                opens = ", ".join(f"{r[0] * 1000:.0f}" for r in rows)
+                print(
+                    f"  {key} [--mode {mode}]: open {med[0]:.0f} ({opens}); "
+                    f"edits {med[1]:.0f}, max {med[2]:.0f}"
+                )
     return 0
 
 

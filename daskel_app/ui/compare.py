@@ -17,13 +17,17 @@ the mean over the frames within half a beat of it.
 
 `ghost_of(capture, synthesis, tempo)`: the capture resampled at the
 synthesis' frames (and moved as above), for the viewport's ghost overlay.
+
+`ComparePanel`: what the window's comparison dock holds from the start (no
+pyqtgraph: it is imported by a capture's opening, in the worker): a line of
+text until a capture's `DifferenceTimeline` is put in and shown.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from PySide6.QtCore import Signal
-from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtWidgets import QLabel, QStackedLayout, QVBoxLayout, QWidget
 
 from daskel_app.skeleton.motion import Motion, PositionMotion, Skeleton
 
@@ -119,6 +123,42 @@ def capture_difference(
         ]
     )
     return beats, values, unit
+
+
+IDLE_TEXT = "Open a motion capture to compare it with its notation."
+WAITING_TEXT = "Comparing the capture with its notation…"
+# at least the timeline's height (its summary line and a 110 px plot), so that
+# putting the timeline in does not lay the window out again
+PANEL_MIN_HEIGHT = 150
+
+
+class ComparePanel(QWidget):
+    """The comparison dock's widget: a message, or the difference timeline."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.setObjectName("comparePanel")
+        self.setMinimumHeight(PANEL_MIN_HEIGHT)
+        self.message = QLabel(IDLE_TEXT, self)
+        self.message.setObjectName("compareMessage")
+        self.message.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.pages = QStackedLayout(self)
+        self.pages.addWidget(self.message)
+
+    def add_timeline(self, timeline: QWidget) -> None:
+        """Put the timeline in (not shown yet: `show_timeline`)."""
+        self.pages.addWidget(timeline)
+
+    def show_waiting(self) -> None:
+        self.message.setText(WAITING_TEXT)
+        self.pages.setCurrentWidget(self.message)
+
+    def show_timeline(self, timeline: QWidget) -> None:
+        self.pages.setCurrentWidget(timeline)
+
+    @property
+    def showing_timeline(self) -> bool:
+        return self.pages.currentWidget() is not self.message
 
 
 class DifferenceTimeline(QWidget):

@@ -51,6 +51,10 @@ FPS = 30.0
 INLINE_MOVEMENTS = 16
 INLINE_FRAMES = 600
 INLINE_SECONDS = 0.025
+# a step deferred to a later turn of the event loop runs this many ms later: a
+# timer, so that the timers and input waiting meanwhile are served in between (a
+# 0 ms single shot is a posted event, run in the same batch as the paint before it)
+TURN_MS = 2
 
 
 def is_short(score: Score, fps: float = FPS, movements: int = INLINE_MOVEMENTS) -> bool:
@@ -304,6 +308,10 @@ class LiveSolver:
         self._job: Job | None = None
         self._again = False  # an edit came while a job ran
         self._closed = False
+        self._inline_due = False  # an edit's GUI-thread solve waits for its turn
+        # the result being handed on was solved on the GUI thread in a turn of its
+        # own (`_inline_soon`): the window draws it in the next one
+        self.in_turn = False
         if prepared is not None:  # solved in a worker before the score was shown
             self._show(*prepared)
         elif not in_worker or is_short(score, fps, inline_movements):
@@ -317,8 +325,8 @@ class LiveSolver:
 
     @property
     def busy(self) -> bool:
-        """A job is running (or an edit waits for one)."""
-        return self._job is not None or self._again
+        """A job is running (or an edit waits for one, or for its turn on the GUI thread)."""
+        return self._job is not None or self._again or self._inline_due
 
     def _start_opening(self) -> None:
         if not self._closed and self._job is None and self._again:
@@ -333,8 +341,31 @@ class LiveSolver:
             self._again = True  # coalesced: one job after this one, on the latest score
         elif self.in_worker and not self._quick():
             self._start()
+        elif self.in_worker:
+            self._inline_soon()
         else:
             self._inline()
+
+    def _inline_soon(self) -> None:
+        """Solve on the GUI thread in a later turn of the event loop (`TURN_MS`): the
+        staff's repaint after the edit is drawn first, in its own turn, and edits
+        made meanwhile are solved together."""
+        if not self._inline_due:
+            self._inline_due = True
+            QTimer.singleShot(TURN_MS, self._inline_turn)
+
+    def _inline_turn(self) -> None:
+        self._inline_due = False
+        if self._closed:
+            return
+        if self._job is not None:  # (cannot happen: an edit while due coalesces)
+            self._again = True
+            return
+        self.in_turn = True
+        try:
+            self._inline()
+        finally:
+            self.in_turn = False
 
     def _quick(self) -> bool:
         """Whether the next solve cannot take long: a short score (`is_short`)
@@ -465,7 +496,7 @@ class OpenedCapture:
     difference: tuple  # capture_difference's (beats, values, unit)
 
 
-def _read_capture(path, control: JobControl):
+def read_capture(path, control: JobControl):
     """A BVH or Kinect v2 CSV capture, read with progress reports ("reading")."""
     control.progress("reading", 0.0)
     suffix = path.suffix.lower()
@@ -505,7 +536,7 @@ def open_capture(path, control: JobControl) -> OpenedCapture:
     from daskel_app.engine.skel2laban.notate import motion_to_score
 
     path = Path(path)
-    motion = _read_capture(path, control)
+    motion = read_capture(path, control)
     control.progress("notating", 0.0)
     try:
         score = motion_to_score(motion, progress=control.reporter("notating"))
@@ -522,4 +553,4 @@ def reopen_capture(path, score: Score, control: JobControl) -> OpenedCapture:
     (RESTORE_STAGES, cancellable as `open_capture`)."""
     from pathlib import Path
 
-    return _solved_and_compared(_read_capture(Path(path), control), score, control)
+    return _solved_and_compared(read_capture(Path(path), control), score, control)

@@ -58,6 +58,7 @@ from daskel_app.ui.live import (
     INLINE_MOVEMENTS,
     INLINE_SECONDS,
     OPEN_STAGES,
+    TURN_MS,
     LiveResult,
     LiveSolver,
     build_session,
@@ -71,6 +72,8 @@ from daskel_app.ui.viewport.widget import SkeletonViewport
 
 FPS = 30.0
 SOLVING = "Solving the dance…"  # the status bar's right end while a score's first solve runs
+UNSOLVED = "No dancer: the score could not be solved"  # the viewport, when that solve failed
+STAFF_WAIT_MS = 20  # how often a step waiting for the staff's items looks again
 MAX_RECENT = 8
 # a score file larger than this (~850 movements, ~15 ms to read) is read in a worker
 LARGE_SCORE_BYTES = 64 * 1024
@@ -168,6 +171,7 @@ class MainWindow(QMainWindow):
         self._edit_started: float | None = None  # the first edit not yet on screen
         self._frame_due = False  # the solve of every edit so far was given to the viewport
         self._compare_job: Job | None = None
+        self._dancer_later = False  # (_show_motion)
         self._compare_again = False
         self.edit_latencies: list[float] = []  # seconds, edit → frameRendered
         self.last_error = ""
@@ -194,9 +198,10 @@ class MainWindow(QMainWindow):
 
         self.compare_dock = QDockWidget("Capture vs. notation", self)
         self.compare_dock.setObjectName("compareDock")
-        self.compare_dock.setWidget(
-            QLabel("Open a motion capture to compare it with its notation.")
-        )
+        from daskel_app.ui.compare import ComparePanel
+
+        self.compare_panel = ComparePanel(self)  # the timeline goes in when a capture opens
+        self.compare_dock.setWidget(self.compare_panel)
         self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.compare_dock)
         self.compare_dock.hide()
         self.lsystem_dock = LSystemPanel(self)  # the pose at the cursor as an L-system
@@ -373,28 +378,37 @@ class MainWindow(QMainWindow):
         self.transport.set_timing(
             score.tempo_bpm, score.beats_per_measure, max(score.length_beats, 1.0)
         )
-        self.live = LiveSolver(
-            score,
-            self._show_motion,
-            self._live_failed,
-            capture=capture,
-            fps=FPS,
-            # unattended (--screenshot): no one to keep waiting, the picture needs the dancer
-            in_worker=self.solve_in_worker and not self.unattended,
-            inline_movements=self.inline_solve_movements,
-            inline_seconds=self.inline_solve_seconds,
-            prepared=prepared,
-            session=session,
-        )
+        self._dancer_later = prepared is not None and not self.unattended
+        try:
+            self.live = LiveSolver(
+                score,
+                self._show_motion,
+                self._live_failed,
+                capture=capture,
+                fps=FPS,
+                # unattended (--screenshot): no one to keep waiting, the picture needs the
+                # dancer
+                in_worker=self.solve_in_worker and not self.unattended,
+                inline_movements=self.inline_solve_movements,
+                inline_seconds=self.inline_solve_seconds,
+                prepared=prepared,
+                session=session,
+            )
+        finally:
+            self._dancer_later = False
         later = self.shown is None and bool(self.viewport.frame_count or self.viewport._footsteps)
         if self.shown is None:  # a long score: its dancer comes from the worker
             self.latency_label.setText(SOLVING)
-        if later:
-            # the old dancer goes at the next event-loop pass: its 3-D frame (~20 ms
-            # on software OpenGL) is not drawn with the new staff's first
-            live = self.live
-            QTimer.singleShot(0, lambda: self._clear_dancer(live))
-        self.seek(0.0, dancer=not later)
+            if later:
+                # the old dancer goes at a later turn of the event loop: its 3-D frame
+                # (~20 ms on software OpenGL) is not drawn with the new staff's first
+                live = self.live
+                QTimer.singleShot(TURN_MS, self, lambda: self._clear_dancer(live))
+            else:
+                self._clear_dancer(self.live)
+        # the viewport's frame comes with the dancer when that is deferred (no 3-D
+        # frame of the old dancer drawn with the new staff's first)
+        self.seek(0.0, dancer=not (later or prepared is not None and not self.unattended))
         self._update_title()
         if capture is not None and recovered is None:
             # a fresh notation: modified with no edit (the undo stack was cleared, which
@@ -402,9 +416,11 @@ class MainWindow(QMainWindow):
             self.autosave.edited()
 
     def _clear_dancer(self, live: LiveSolver) -> None:
-        """No dancer until `live`'s first solve (if it is still to come)."""
+        """Until `live`'s first solve (if it is still to come) the viewport shows no
+        dancer: the empty floor and "Solving the dance…" over it (not the previous
+        document's last pose)."""
         if self.live is live and self.shown is None:
-            self.viewport.set_motion(None)
+            self.viewport.set_waiting(SOLVING)
             self.viewport.set_footsteps([])
             self.viewport.set_frame(self.frame_of(self.transport.beat))
 
@@ -457,8 +473,7 @@ class MainWindow(QMainWindow):
                 capture_path=capture,
                 recovered=entry,
             )
-            self._show_difference(opened)
-            self.documentReady.emit()
+            self._show_difference(opened, self.documentReady.emit)
 
         def without_capture(why: str) -> None:
             self._set_document(score, entry.document, recovered=entry)
@@ -634,9 +649,15 @@ class MainWindow(QMainWindow):
             progress.reset()
             then(*args)
 
+        def finish_later(then, *args) -> None:
+            # the dialog goes first: the window's repaint where it was is not in the
+            # same pass as the new document's first
+            progress.reset()
+            QTimer.singleShot(TURN_MS, self, lambda: then(*args))
+
         job = start_job(
             work,
-            lambda opened: finish(done, opened),
+            lambda opened: finish_later(done, opened),
             lambda error: finish(failed, error),
             cancellable=True,
             on_progress=advanced,
@@ -658,14 +679,13 @@ class MainWindow(QMainWindow):
             self._set_document(
                 score, None, capture=opened.motion, prepared=opened.prepared, capture_path=path
             )
-            self._show_difference(opened)
             self._add_recent(path)
             self.statusBar().showMessage(
                 f"Notated {path.name}: {len(score)} movements, {score.length_beats:g} beats "
                 f"at {score.tempo_bpm:.4g} bpm",
                 8000,
             )
-            self.documentReady.emit()
+            self._show_difference(opened, self.documentReady.emit)
 
         def stopped() -> None:
             self.statusBar().showMessage(f"Opening {path.name} was cancelled", 5000)
@@ -692,11 +712,46 @@ class MainWindow(QMainWindow):
             stopped,
         )
 
-    def _show_difference(self, opened) -> None:
-        """The difference timeline computed with the capture's opening."""
-        if self.timeline is not None:
+    def _show_difference(self, opened, then) -> None:
+        """The difference timeline computed with the capture's opening, drawn in
+        later turns of the event loop than the new document (the staff's and the
+        dancer's first frames), a piece a turn: the timeline made (the first time:
+        ~20 ms of pyqtgraph), then filled and shown; `then()` after it (the
+        comparison still the document's)."""
+        self._compare_timer.stop()  # computed with the notation: nothing to redo
+        capture = opened.motion
+
+        def current() -> bool:
+            return self.capture is capture
+
+        def make() -> None:
+            if not current():
+                return
+            if not self.editor.view.staff.filled:
+                # the staff still makes its items, a slice each pass: the timeline's
+                # first paint would be drawn in the same pass as one of them
+                QTimer.singleShot(STAFF_WAIT_MS, self, make)
+                return
+            if self.timeline is None:
+                self._make_timeline()
+            QTimer.singleShot(TURN_MS, self, fill)
+
+        def fill() -> None:
+            if not current():
+                return
             self.timeline.set_difference(*opened.difference)
-            self._compare_timer.stop()  # computed with the notation: nothing to redo
+            self.timeline.set_cursor(self.transport.beat)
+            self.compare_panel.show_timeline(self.timeline)
+            then()
+
+        QTimer.singleShot(TURN_MS, self, make)
+
+    def _make_timeline(self) -> None:
+        from daskel_app.ui.compare import DifferenceTimeline
+
+        self.timeline = DifferenceTimeline(self.compare_panel)
+        self.timeline.beatChosen.connect(lambda beat: self.seek(beat, source="timeline"))
+        self.compare_panel.add_timeline(self.timeline)
 
     def maybe_save(self) -> bool:
         """Ask to save a modified document: True to go on (saved or discarded)."""
@@ -783,24 +838,30 @@ class MainWindow(QMainWindow):
             return
         score = self.score.copy()
         capture_skeleton = getattr(self.capture, "skeleton", None) if choice == "capture" else None
+        self._export_job(score, Path(out), fps, capture_skeleton, skeleton_path)
 
-        def work():
-            from daskel_app import api
+    def _export_job(self, score: Score, out: Path, fps: float, skeleton, skeleton_path) -> Job:
+        """Export `score` (this job's copy) to `out` in a worker (export.export_score)
+        behind a progress dialog that shows the stage; its Cancel stops the work at
+        the next stage and nothing is written. The job is `_export`, the dialog
+        `_export_progress`."""
+        from daskel_app.ui.export import EXPORT_STAGES, export_score
 
-            skeleton = capture_skeleton
-            if skeleton_path:
-                skeleton = getattr(api.load_motion(skeleton_path), "skeleton", None)
-                if skeleton is None:
-                    raise DaskelError(
-                        "has joint positions only; a skeleton needs a BVH", path=skeleton_path
-                    )
-            motion = api.score_to_motion(score, fps=fps, skeleton=skeleton)
-            api.save_motion(motion, out)
-            return motion
-
-        progress = QProgressDialog("Exporting BVH…", "Cancel", 0, 0, self)
+        name = Path(skeleton_path).name if skeleton_path else out.name
+        first = "reading" if skeleton_path else "keyframes"
+        progress = QProgressDialog(
+            EXPORT_STAGES[first][0].format(name=name), "Cancel", 0, 100, self
+        )
+        progress.setWindowTitle("Export BVH")
         progress.setWindowModality(Qt.WindowModality.WindowModal)
         progress.setMinimumDuration(300)
+        progress.setValue(0)
+
+        def advanced(stage: str, fraction: float) -> None:
+            label = EXPORT_STAGES[stage][0].format(name=out.name if stage != "reading" else name)
+            if progress.labelText() != label:
+                progress.setLabelText(label)
+            progress.setValue(min(stage_percent(stage, fraction, EXPORT_STAGES), 99))
 
         def done(motion) -> None:
             progress.reset()
@@ -810,10 +871,32 @@ class MainWindow(QMainWindow):
 
         def failed(error) -> None:
             progress.reset()
-            self._error("Cannot export the BVH", str(error))
+            if isinstance(error, DaskelError):
+                self._error("Cannot export the BVH", str(error))
+            elif isinstance(error, OSError):
+                self._error("Cannot export the BVH", f"{out}: {error.strerror or error}")
+            else:
+                self._error(
+                    "Cannot export the BVH",
+                    f"{type(error).__name__}: {error}",
+                    getattr(error, "__traceback_text__", ""),
+                )
 
-        job = start_job(work, done, failed)
+        def stopped() -> None:
+            progress.reset()
+            self.statusBar().showMessage(f"Export of {out.name} cancelled: nothing written", 5000)
+
+        job = start_job(
+            lambda control: export_score(score, out, fps, skeleton, skeleton_path, control),
+            done,
+            failed,
+            cancellable=True,
+            on_progress=advanced,
+            on_stopped=stopped,
+        )
         progress.canceled.connect(job.cancel)
+        self._export, self._export_progress = job, progress
+        return job
 
     @Slot()
     def export_picture(self) -> None:
@@ -902,8 +985,21 @@ class MainWindow(QMainWindow):
         self._update_title()
 
     def _show_motion(self, result: LiveResult) -> None:
-        """Give the viewport a solve's result (copies, ready to draw: no work here)."""
+        """Give the viewport a solve's result (copies, ready to draw: no work here).
+        A capture's prepared result, shown with the new document (`_dancer_later`),
+        and an edit's solved on the GUI thread in a turn of its own
+        (`LiveSolver.in_turn`) reach the viewport a turn of the event loop later:
+        the 3-D frame (~20–40 ms with the window's composition, on software
+        OpenGL) is not drawn in the same pass as the new staff or the solve."""
         self.shown = result
+        if self._dancer_later or (self.live is not None and self.live.in_turn):
+            QTimer.singleShot(
+                TURN_MS, self, lambda: self._show_dancer(result) if self.shown is result else None
+            )
+            return
+        self._show_dancer(result)
+
+    def _show_dancer(self, result: LiveResult) -> None:
         self.viewport.set_motion(result.figure)
         self.viewport.set_footsteps(result.steps)
         if result.ghost is not None and self.capture is not None:
@@ -918,11 +1014,14 @@ class MainWindow(QMainWindow):
             self._frame_due = self._edit_started is not None
             if self.latency_label.text() == SOLVING:
                 self.latency_label.setText("")
-        if self.capture is not None:
+        if self.capture is not None and result.revision > 0:
+            # (the opening's comparison came with the capture: `_show_difference`)
             self._compare_timer.start()
         self.motionUpdated.emit()
 
     def _live_failed(self, error: BaseException) -> None:
+        if self.shown is None and self.viewport.waiting is not None:
+            self.viewport.set_waiting(UNSOLVED)
         self._error(
             "Cannot animate the score",
             f"{type(error).__name__}: {error}",
@@ -944,21 +1043,20 @@ class MainWindow(QMainWindow):
     viewport_ghost_frames = -1
 
     def _setup_comparison(self) -> None:
-        """The ghost and the difference timeline for a capture (filled by the solves)."""
-        if self.viewport._ghost is not None:  # (no needless 3-D frame while opening)
-            self.viewport.set_ghost_motion(None)
+        """The ghost and the comparison dock for a capture (filled by the solves and
+        `_show_difference`): shown at once, saying that it is comparing; the
+        timeline comes in a later turn."""
         self.viewport_ghost_frames = -1
         if self.capture is None:
+            if self.viewport._ghost is not None:  # (no needless 3-D frame while opening)
+                self.viewport.set_ghost_motion(None)
             self.compare_dock.hide()
             return
-        if self.timeline is None:
-            from daskel_app.ui.compare import DifferenceTimeline
-
-            self.timeline = DifferenceTimeline(self)
-            self.timeline.beatChosen.connect(lambda beat: self.seek(beat, source="timeline"))
-            self.compare_dock.setWidget(self.timeline)
-        self.compare_dock.show()
-        self._fit_timer.start()  # a shorter staff view may now need its scroll bar
+        # a capture's first result brings its ghost (with its dancer, `_show_dancer`)
+        self.compare_panel.show_waiting()
+        if not self.compare_dock.isVisible():
+            self.compare_dock.show()
+            self._fit_timer.start()  # a shorter staff view may now need its scroll bar
 
     def _update_comparison(self) -> None:
         """The per-beat difference of the capture and the shown motion, computed in a
@@ -1027,6 +1125,11 @@ class MainWindow(QMainWindow):
         state = self.settings.value("windowState")
         if isinstance(state, QByteArray) and not state.isEmpty():
             self.restoreState(state)
+        # the right docks (the dancer) reach down to the bottom: showing the comparison
+        # takes height from the staff alone, and the 3-D view is not resized (a new
+        # framebuffer and a frame drawn at once) when a capture opens. After
+        # restoreState, which brings back the corners a layout was saved with.
+        self.setCorner(Qt.Corner.BottomRightCorner, Qt.DockWidgetArea.RightDockWidgetArea)
         if self.capture is None:
             self.compare_dock.hide()
 

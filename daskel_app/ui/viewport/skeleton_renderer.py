@@ -359,6 +359,12 @@ class SkeletonRenderer:
         self._pose = pos
         self._dirty.add("pose")
 
+    def clear_pose(self) -> None:
+        """No dancer (until the next `set_pose`)."""
+        if self._pose is not None:
+            self._pose = None
+            self._dirty.add("pose")
+
     def set_ghost(
         self,
         positions: np.ndarray | None,

@@ -23,7 +23,7 @@ import numpy as np
 from PySide6.QtCore import QPoint, Qt, Signal, Slot
 from PySide6.QtGui import QAction, QKeyEvent, QMouseEvent, QSurfaceFormat, QWheelEvent
 from PySide6.QtOpenGLWidgets import QOpenGLWidget
-from PySide6.QtWidgets import QHBoxLayout, QToolButton, QWidget
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QToolButton, QWidget
 
 from daskel_app.ui.viewport.camera import CARDINAL_VIEWS, Camera
 from daskel_app.ui.viewport.figure import MotionFigure, motion_figure
@@ -68,6 +68,7 @@ class SkeletonViewport(QOpenGLWidget):
         self.setObjectName("SkeletonViewport")
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         self.setMinimumSize(160, 120)
+        self.setAttribute(Qt.WidgetAttribute.WA_OpaquePaintEvent)
         self.camera = Camera()
         self.ctx: moderngl.Context | None = None
         self.renderer: SkeletonRenderer | None = None
@@ -95,6 +96,14 @@ class SkeletonViewport(QOpenGLWidget):
         for action in (self.follow_action, self.footsteps_action):
             self.addAction(action)
         self._toolbar = self._build_overlay()
+        self.waiting_label = QLabel(self)  # "Solving the dance…" while there is no dancer yet
+        self.waiting_label.setObjectName("viewportWaiting")
+        self.waiting_label.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.waiting_label.setStyleSheet(
+            "#viewportWaiting { background: rgba(20, 22, 26, 170); color: #eef;"
+            " border-radius: 4px; padding: 6px 12px; }"
+        )
+        self.waiting_label.hide()
 
     def _build_overlay(self) -> QWidget:
         bar = QWidget(self)
@@ -120,14 +129,50 @@ class SkeletonViewport(QOpenGLWidget):
     # -- what it shows ---------------------------------------------------
 
     def set_motion(self, motion) -> None:
-        """Show `motion` (a Motion, a PositionMotion, or None); keeps the frame
-        number where it still exists."""
+        """Show `motion` (a Motion, a PositionMotion, or None: no dancer); keeps
+        the frame number where it still exists. A motion ends `set_waiting`."""
         self._figure = None if motion is None else motion_figure(motion)
         if self._figure is not None:
+            self.set_waiting(None)
             self._frame = min(self._frame, self._figure.frame_count - 1)
             if self.follow_action.isChecked():
                 self.camera.follow(self._figure.positions[self._frame, 0])
         self.update()
+
+    def set_waiting(self, text: str | None) -> None:
+        """While the dancer is being solved: no dancer (the empty floor, the
+        camera following the point the dance starts above) and `text` over the
+        view. None: waiting no more (the next `set_motion` does it too).
+
+        No stand-in figure is drawn: a figure costs the frame its multisampled
+        pass (~15–35 ms on software OpenGL, against ~2 ms for the floor alone),
+        and this frame is drawn while a document opens."""
+        if text is None:
+            self.waiting_label.hide()
+        else:
+            self._figure = None
+            if self.follow_action.isChecked():
+                self.camera.follow(Camera().target)
+            self.waiting_label.setText(text)
+            self.waiting_label.adjustSize()
+            self._place_waiting_label()
+            self.waiting_label.show()
+        self.update()
+
+    @property
+    def waiting(self) -> str | None:
+        """The text shown while waiting for the dancer (set_waiting), or None."""
+        return self.waiting_label.text() if not self.waiting_label.isHidden() else None
+
+    def _place_waiting_label(self) -> None:
+        """Centred, below the view buttons (over the sky, clear of a standing dancer)."""
+        label = self.waiting_label
+        top = self._toolbar.geometry().bottom() + 12
+        label.move(max((self.width() - label.width()) // 2, 0), top)
+
+    def resizeEvent(self, event) -> None:
+        super().resizeEvent(event)
+        self._place_waiting_label()
 
     def set_ghost_motion(self, motion) -> None:
         """A second motion drawn semi-transparent at the same frame (None: none)."""
@@ -208,6 +253,8 @@ class SkeletonViewport(QOpenGLWidget):
         if self._figure is not None:
             f = self._figure
             renderer.set_pose(f.positions[self._frame], f.parents, f.joint_names)
+        else:
+            renderer.clear_pose()  # no dancer: not the last one shown
         if self._ghost is not None:
             g = self._ghost
             frame = min(self._frame, g.frame_count - 1)

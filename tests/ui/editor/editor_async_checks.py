@@ -254,6 +254,73 @@ def test_a_long_score_is_solved_off_the_gui_thread(qtbot, qapp, monkeypatch, tmp
         close(qtbot, w)
 
 
+def framebuffer(w) -> np.ndarray:
+    image = w.viewport.grabFramebuffer()
+    image = image.convertToFormat(image.Format.Format_RGB888)
+    width, height = image.width(), image.height()
+    data = np.frombuffer(image.constBits(), np.uint8, count=image.bytesPerLine() * height)
+    rows = data.reshape(height, image.bytesPerLine())[:, : width * 3]
+    return rows.reshape(height, width, 3).astype(int)  # a copy: the image goes
+
+
+def coloured(image: np.ndarray) -> int:
+    """How many pixels are strongly coloured: the dancer's sides and her footsteps
+    (orange, blue), beside the floor's greys (and its two thin axis lines)."""
+    return int((np.ptp(image, axis=2) > 80).sum())
+
+
+def test_until_a_long_score_is_solved_the_viewport_shows_no_dancer_not_the_last_pose(
+    qtbot, window, monkeypatch, tmp_path
+):
+    from benchmarks.scores import busy_score
+    from daskel_app.notation.formats import save_score
+    from daskel_app.ui import live
+
+    path = tmp_path / "long.daskel.json"
+    save_score(busy_score(0.5), path)
+    window.seek(5.0)  # the cha-cha's dancer mid-dance, her footsteps on the floor
+    viewport = window.viewport
+    renderer = viewport.renderer
+    frames: list[float] = []
+    viewport.frameRendered.connect(frames.append)
+    qtbot.waitUntil(lambda: bool(frames))
+    assert renderer._figures["dancer"]["bones"].count > 0 and renderer._step_instances.count > 0
+    before = framebuffer(window)
+    gate = threading.Event()
+    build_session = live.build_session
+
+    def held_build(*args, **kwargs):  # the opening solve waits in the worker
+        assert gate.wait(20)
+        return build_session(*args, **kwargs)
+
+    monkeypatch.setattr(live, "build_session", held_build)
+    try:
+        window.undo_stack.setClean()
+        assert window.open_path(path, ask=False)
+        qtbot.waitUntil(lambda: viewport.waiting is not None)
+        assert viewport.waiting == "Solving the dance…" and viewport.waiting_label.isVisible()
+        assert window.shown is None and viewport.frame_count == 0
+        drawn = len(frames)
+        viewport.update()
+        qtbot.waitUntil(lambda: len(frames) > drawn)
+        for figure in ("dancer", "ghost"):  # nothing of the cha-cha's last pose is drawn
+            assert all(part.count == 0 for part in renderer._figures[figure].values())
+        assert renderer._step_instances.count == 0
+        # in the picture: the floor's greys, and of the colours only its axis lines
+        shown = framebuffer(window)
+        assert coloured(before) > 4000  # the cha-cha's dancer and footsteps
+        assert coloured(shown) < coloured(before) / 4
+        axes = 3 * (shown.shape[0] + shown.shape[1])  # two lines, a few pixels wide at most
+        assert coloured(shown) < axes
+        gate.set()
+        settle(qtbot, window)
+        assert viewport.waiting is None and not viewport.waiting_label.isVisible()
+        assert viewport.frame_count == window.session.motion.frame_count
+        assert_shows_the_full_solve(window)
+    finally:
+        gate.set()
+
+
 def test_a_short_score_is_solved_at_once(qtbot, qapp, monkeypatch):
     w = _window(qtbot, monkeypatch)
     try:

@@ -190,6 +190,7 @@ def test_a_motion_opens_with_its_notation_and_the_comparison(qtbot, window, tmp_
 
     bvh = tmp_path / "capture.bvh"
     api.save_motion(api.score_to_motion(window.score), bvh)
+    viewport, staff = window.viewport.size(), window.editor.height()
     with qtbot.waitSignal(window.documentReady, timeout=30000):
         assert window.open_path(bvh, ask=False)
     assert window.capture is not None and len(window.score) > 0
@@ -197,3 +198,10 @@ def test_a_motion_opens_with_its_notation_and_the_comparison(qtbot, window, tmp_
     assert window.compare_dock.isVisible()
     t = window.timeline
     assert t.unit == "m" and len(t.beats) > 4 and np.isfinite(t.values).any()
+    assert window.compare_panel.showing_timeline and t.isVisible()
+    # the comparison dock took its height from the staff: the dancer's dock reaches
+    # the window's bottom, and the 3-D view kept its size
+    assert window.viewport.size() == viewport and window.editor.height() < staff
+    dock = window.viewport_dock.geometry()
+    assert dock.bottom() >= window.compare_dock.geometry().bottom()
+    assert window.compare_dock.geometry().right() < dock.left()

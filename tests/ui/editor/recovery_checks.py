@@ -373,7 +373,8 @@ def test_a_notated_capture_comes_back_with_its_comparison(
     assert w._motion_progress.labelText() == "Comparing the capture with its notation…"
     assert not w._motion_progress.isVisible()
     assert w.compare_dock.isVisible()
-    qtbot.waitUntil(lambda: len(w.timeline.beats) > 0, timeout=30000)  # computed in a worker
+    # computed in a worker; the timeline is made and filled in later turns
+    qtbot.waitUntil(lambda: w.timeline is not None and len(w.timeline.beats) > 0, timeout=30000)
     assert w.autosave.key == crashed["keys"]["motion"]  # it goes on in the same file
 
 

@@ -20,6 +20,7 @@ NAMES = [
     "test_results_are_shown_in_order_and_a_stale_one_never",
     "test_a_solve_of_a_closed_document_never_reaches_the_next",
     "test_a_long_score_is_solved_off_the_gui_thread",
+    "test_until_a_long_score_is_solved_the_viewport_shows_no_dancer_not_the_last_pose",
     "test_a_short_score_is_solved_at_once",
     "test_cancelling_a_motion_open_stops_the_work_and_keeps_the_document",
     "test_a_long_score_file_is_read_in_a_worker_while_the_document_stays",

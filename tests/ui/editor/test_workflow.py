@@ -21,6 +21,7 @@ CHECKS = Path(__file__).with_name("workflow_checks.py")
 NAMES = [
     "test_export_bvh_writes_the_chosen_fps_and_skeleton[default-names_from0-arm0-hips0]",
     "test_export_bvh_writes_the_chosen_fps_and_skeleton[file-names_from1-arm1-hips1]",
+    "test_cancelling_an_export_stops_its_work_and_writes_nothing",
     "test_export_picture_draws_the_staff_to_a_png",
     "test_recent_files_are_newest_first_deduplicated_capped_and_kept",
     "test_a_missing_recent_file_gives_an_error_and_leaves_the_list",

@@ -210,6 +210,60 @@ def test_export_bvh_writes_the_chosen_fps_and_skeleton(
     close_window(qtbot, w)
 
 
+def test_cancelling_an_export_stops_its_work_and_writes_nothing(
+    qtbot, window, tmp_path, monkeypatch
+):
+    """The worker is held in the keyframes (on an event, no timing); Cancel is
+    clicked; released, the export stops before its next stage."""
+    import threading
+
+    from PySide6.QtWidgets import QPushButton
+
+    from daskel_app.engine.laban2skel import footsteps, solve
+    from daskel_app.ui.main_window import ExportBvhDialog
+
+    out = tmp_path / "out.bvh"
+    monkeypatch.setattr(
+        QFileDialog, "getSaveFileName", staticmethod(lambda *a, **k: (str(out), "BVH (*.bvh)"))
+    )
+    reached, go = threading.Event(), threading.Event()
+    later: list[str] = []
+    solve_keyframes = solve.solve_keyframes
+
+    def held_keyframes(*args, **kwargs):
+        reached.set()
+        assert go.wait(20)
+        return solve_keyframes(*args, **kwargs)
+
+    def counted(name, fn):
+        def wrapper(*args, **kwargs):
+            later.append(name)
+            return fn(*args, **kwargs)
+
+        return wrapper
+
+    monkeypatch.setattr(solve, "solve_keyframes", held_keyframes)
+    monkeypatch.setattr(footsteps, "plan_footsteps", counted("footsteps", footsteps.plan_footsteps))
+    monkeypatch.setattr(solve, "animate", counted("posing", solve.animate))
+    answered = answer_modal(qtbot, ExportBvhDialog, lambda dialog: dialog.accept())
+    window.export_bvh_action.trigger()
+    assert answered
+    try:
+        assert reached.wait(20)  # the export is under way in the worker, held
+        dialog, job = window._export_progress, window._export
+        qtbot.waitUntil(lambda: "keyframes" in dialog.labelText())  # the stage it is at
+        dialog.show()
+        qtbot.mouseClick(dialog.findChild(QPushButton), Qt.MouseButton.LeftButton)
+    finally:
+        go.set()
+    qtbot.waitUntil(lambda: job.finished, timeout=20000)
+    assert job.stopped_early  # the worker's function returned early
+    assert later == []  # no footstep was planned, no frame posed
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+    assert "cancelled" in window.statusBar().currentMessage()
+    assert not dialog.isVisible() and window.errors == []
+
+
 # -- Export the staff as a picture ------------------------------------------------------
 
 

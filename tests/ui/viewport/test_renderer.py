@@ -100,6 +100,15 @@ def test_changing_the_pose_changes_the_pixels(renderer, rest_figure):
     assert changed.sum() > 200
 
 
+def test_a_cleared_pose_draws_no_dancer(renderer, rest_figure):
+    """After clear_pose the picture is the empty background again (the last pose
+    is not kept), and a later set_pose draws the dancer again."""
+    assert ink(draw(renderer, rest_figure), BG).sum() > 500
+    renderer.clear_pose()
+    assert ink(renderer.render_to_array(W, H, front_camera()), BG).sum() == 0
+    assert ink(draw(renderer, rest_figure), BG).sum() > 500
+
+
 def test_the_ghost_is_fainter_than_the_dancer(renderer, rest_figure):
     pose = rest_figure.positions[0]
     solid = draw(renderer, rest_figure, pose).astype(int)
