@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -100,7 +101,12 @@ class LiveSession:
         skeleton: Skeleton | None = None,
         fps: float = 30.0,
         smooth: bool = False,
+        check: Callable[[], None] | None = None,
     ) -> None:
+        """check: called between the stages of a full solve (here and in any
+        update that solves it all again); a caller that wants to stop the work
+        makes it raise (the editor's Cancel), and the session is then unusable."""
+        self._check = check or _nothing
         if skeleton is None:
             from daskel_app.skeleton.dancer import default_skeleton
 
@@ -166,23 +172,30 @@ class LiveSession:
         self._directions: dict[str, DirectionTrack] = {}
         self._twists: dict[str, TwistTrack] = {}
         self._part_keys: dict[str, np.ndarray] = {}
+        check = self._check
         for name in GESTURE_PARTS:
             self._rebuild_track(name)
         beats = self._key_beats()
+        check()
         rotations = solve_gesture_poses(self.rig, self._directions, self._twists, beats)
         self._base_beats = beats
+        check()
         self._keys = refine_keyframes(
             Keyframes(beats, rotations), self.rig, self._directions, self._twists
         )
         self._old_key_beats = self._keys.beats
+        check()
         self._plan = plan_footsteps(score, self.rig, self._com_cache, self._plan_resume)
         self._beats = frame_beats(score, self.fps)
+        check()
         # as pose_frames, keeping what the supporting legs are (LegPoses) for later edits
         local = interpolate_keyframes(self._keys, self._beats, self.smooth)
         self._fixed_legs = legs_follow_plan_alone(self.rig)
+        check()
         self._legs = support_legs(
             score, self.rig, self._plan, self._beats, None if self._fixed_legs else local
         )
+        check()
         finish_legs(self.rig, self._legs, local)
         self._motion = Motion(self.rig.skeleton, local, self._legs.root.copy(), self.fps)
         self._length = score.length_beats
@@ -588,6 +601,10 @@ def _open_leg_gesture(score: Score, change: ScoreChange) -> float:
 
 def _start(m) -> float:
     return m.start
+
+
+def _nothing() -> None:
+    pass
 
 
 def _plan_difference(

@@ -63,9 +63,12 @@ def is_short(score: Score, fps: float = FPS, movements: int = INLINE_MOVEMENTS) 
     return len(score) <= movements and frames <= INLINE_FRAMES
 
 
-def build_session(score: Score, capture=None, fps: float = FPS):
+def build_session(
+    score: Score, capture=None, fps: float = FPS, check: Callable[[], None] | None = None
+):
     """The engine session for `score`: on the capture's own skeleton when it is a
-    BVH whose body parts can be mapped, else on the default dancer."""
+    BVH whose body parts can be mapped, else on the default dancer. `check` is
+    called between the stages of its solve (a Cancel raises there)."""
     from daskel_app.engine.session import LiveSession
 
     skeleton = None
@@ -77,7 +80,7 @@ def build_session(score: Score, capture=None, fps: float = FPS):
             skeleton = capture.skeleton
         except DaskelError:
             skeleton = None
-    return LiveSession(score, skeleton=skeleton, fps=fps)
+    return LiveSession(score, skeleton=skeleton, fps=fps, check=check)
 
 
 _start_up_frozen = False
@@ -155,7 +158,9 @@ class LiveState:
         self.capture = capture
         self.fps = fps
         self._check = check or (lambda: None)
-        self.session = session if session is not None else build_session(snapshot, capture, fps)
+        if session is None:
+            session = build_session(snapshot, capture, fps, self._check)
+        self.session = session
         self._check()
         self._figure: np.ndarray | None = None
         self._parents: np.ndarray | None = None
@@ -181,7 +186,7 @@ class LiveState:
                     if self.session is not None:
                         self.session.close()
                     self.session = None
-                    self.session = build_session(mirror, self.capture, self.fps)
+                    self.session = build_session(mirror, self.capture, self.fps, self._check)
                 else:
                     self.session.update()
             except BaseException:

@@ -307,3 +307,26 @@ def test_the_steps_taken_over_after_support_edits_are_those_of_a_fresh_plan():
                     if name != "kind":
                         assert np.shape(getattr(a, name)) == np.shape(getattr(b, name))
                         np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-9)
+
+
+def test_a_full_solve_checks_between_its_stages_and_stops_where_the_check_raises():
+    # the editor's Cancel: the check raises, and the solve goes no further
+    class Stop(Exception):
+        pass
+
+    score = load_score(SCORES / "cha-cha.daskel.json")
+    calls = []
+    LiveSession(score, check=lambda: calls.append(1))
+    stages = len(calls)
+    assert stages >= 5
+
+    done = []
+
+    def stop_at_third():
+        done.append(1)
+        if len(done) == 3:
+            raise Stop
+
+    with pytest.raises(Stop):
+        LiveSession(score, check=stop_at_third)
+    assert len(done) == 3 < stages
