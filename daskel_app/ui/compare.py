@@ -4,9 +4,12 @@
 motion with the motion re-synthesised from its notation, beat by beat:
 
 - same skeleton (every synthesised joint name is in the capture, e.g. a BVH
-  danced again on its own skeleton): the mean joint position error, metres,
-  over the joints, after moving the capture so that its root starts where the
-  synthesis' root starts (horizontally: x and z);
+  danced again on its own skeleton): the pose difference, metres: the mean
+  over the joints of how far apart they are with each dancer seen from its
+  own pelvis, facing its own way (so a step or turn read wrong early does not
+  count again at every later beat); and, apart, how far apart the two pelvises
+  travel (metres, on the floor, after moving the capture so that its root
+  starts where the synthesis' root starts);
 - otherwise (a Kinect capture, or another skeleton): the mean angle, degrees,
   between the body parts' segment directions (`map_parts`: thigh, shin, upper
   arm, forearm, hand, pelvis → neck, neck → crown) in capture and synthesis.
@@ -27,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtWidgets import QLabel, QStackedLayout, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QLabel, QSizePolicy, QStackedLayout, QVBoxLayout, QWidget
 
 from daskel_app.skeleton.motion import Motion, PositionMotion, Skeleton
 
@@ -84,18 +87,41 @@ def _part_directions(skeleton: Skeleton, positions: np.ndarray, rotations) -> di
     return out
 
 
+def _own_view(positions: np.ndarray, root_rotations: np.ndarray) -> np.ndarray:
+    """Joint positions `(frames, joints, 3)` seen from the root's floor point,
+    turned so that the root faces +z (its heading: where its +z points, on the
+    floor); root_rotations `(frames, 4)` world quaternions."""
+    from scipy.spatial.transform import Rotation
+
+    forward = Rotation.from_quat(root_rotations).apply([0.0, 0.0, 1.0])
+    heading = np.arctan2(forward[:, 0], forward[:, 2])
+    floor = positions[:, :1] * np.array([1.0, 0.0, 1.0])
+    turn = Rotation.from_rotvec(np.outer(-heading, [0.0, 1.0, 0.0])).as_matrix()
+    return np.einsum("fij,fkj->fki", turn, positions - floor)
+
+
 def capture_difference(
     capture: Motion | PositionMotion, synthesis: Motion, tempo_bpm: float
-) -> tuple[np.ndarray, np.ndarray, str]:
-    """Per-beat difference `(beats,)`, `(beats,)` and its unit ('m' or '°')."""
+) -> tuple[np.ndarray, np.ndarray, str, np.ndarray | None]:
+    """Per-beat difference `(beats,)`, `(beats,)`, its unit ('m' or '°'), and
+    for the same skeleton how far apart the pelvises travel `(beats,)` metres
+    (else None)."""
     n = synthesis.frame_count
     idx = _capture_frames(capture, n, synthesis.fps)
     cap_names = list(capture.joint_names)
     syn_names = list(synthesis.joint_names)
+    travel = None
     if isinstance(capture, Motion) and all(name in cap_names for name in syn_names):
-        cap = _aligned_positions(capture, synthesis)
         order = [cap_names.index(name) for name in syn_names]
-        error = np.linalg.norm(cap[:, order] - synthesis.world_positions(), axis=-1).mean(axis=1)
+        cap = _aligned_positions(capture, synthesis)[:, order]
+        cap_pos, cap_rot = capture.world_transforms()
+        syn_pos, syn_rot = synthesis.world_transforms()
+        root = order[0]
+        cap_view = _own_view(cap, cap_rot[idx][:, root])
+        syn_view = _own_view(syn_pos, syn_rot[:, 0])
+        error = np.linalg.norm(cap_view - syn_view, axis=-1).mean(axis=1)
+        apart = (cap[:, 0] - syn_pos[:, 0]) * np.array([1.0, 0.0, 1.0])
+        travel = np.linalg.norm(apart, axis=-1)
         unit = "m"
     else:
         if isinstance(capture, Motion):
@@ -114,15 +140,18 @@ def capture_difference(
         unit = "°"
     beat_of_frame = np.arange(n) / synthesis.fps * tempo_bpm / 60.0
     beats = np.arange(0.0, np.floor(beat_of_frame[-1]) + 1.0) if n else np.zeros(0)
-    values = np.array(
-        [
-            error[np.abs(beat_of_frame - b) <= 0.5].mean()
-            if np.any(np.abs(beat_of_frame - b) <= 0.5)
-            else np.nan
-            for b in beats
-        ]
-    )
-    return beats, values, unit
+
+    def per_beat(per_frame: np.ndarray) -> np.ndarray:
+        return np.array(
+            [
+                per_frame[np.abs(beat_of_frame - b) <= 0.5].mean()
+                if np.any(np.abs(beat_of_frame - b) <= 0.5)
+                else np.nan
+                for b in beats
+            ]
+        )
+
+    return beats, per_beat(error), unit, None if travel is None else per_beat(travel)
 
 
 IDLE_TEXT = "Open a motion capture to compare it with its notation."
@@ -182,12 +211,19 @@ class DifferenceTimeline(QWidget):
         self.plot.setMinimumHeight(110)
         self.bars = pg.BarGraphItem(x=[], height=[], width=0.8, brush="#6fa0dc")
         self.plot.addItem(self.bars)
+        # how far apart the two dancers travel (same skeleton only)
+        self.apart = pg.PlotDataItem([], [], pen=pg.mkPen("#f0a040", width=2))
+        self.plot.addItem(self.apart)
         self.cursor = pg.InfiniteLine(0.0, angle=90, movable=True, pen=pg.mkPen("#e04040", width=2))
         self.cursor.sigDragged.connect(self._dragged)
         self.plot.addItem(self.cursor)
         self.plot.scene().sigMouseClicked.connect(self._clicked)
         self.summary = QLabel(self)
         self.summary.setObjectName("differenceSummary")
+        # the text wraps to the dock's width; it never widens the dock (which
+        # would take the width from the dancer's)
+        self.summary.setWordWrap(True)
+        self.summary.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addWidget(self.summary)
@@ -195,22 +231,39 @@ class DifferenceTimeline(QWidget):
         self.beats = np.zeros(0)
         self.values = np.zeros(0)
         self.unit = ""
+        self.travel: np.ndarray | None = None
 
-    def set_difference(self, beats: np.ndarray, values: np.ndarray, unit: str) -> None:
-        self.beats, self.values, self.unit = beats, values, unit
+    def set_difference(
+        self,
+        beats: np.ndarray,
+        values: np.ndarray,
+        unit: str,
+        travel: np.ndarray | None = None,
+    ) -> None:
+        """Bars: the pose difference per beat; the line: how far apart the two
+        pelvises are on the floor (`capture_difference`)."""
+        self.beats, self.values, self.unit, self.travel = beats, values, unit, travel
         self.bars.setOpts(x=beats, height=np.nan_to_num(values), width=0.8)
+        if travel is None:
+            self.apart.setData([], [])
+        else:
+            self.apart.setData(beats, np.nan_to_num(travel))
         what = (
-            "mean joint position error (m)"
+            "pose difference, each dancer seen from its own pelvis (m)"
             if unit == "m"
             else "mean angle between the parts' directions (°)"
         )
         self.plot.setLabel("left", unit)
         if len(values) and np.isfinite(values).any():
             worst = int(np.nanargmax(values))
-            self.summary.setText(
+            text = (
                 f"Capture vs. notation, per beat: {what}. Mean {np.nanmean(values):.3g} {unit}, "
                 f"largest {values[worst]:.3g} {unit} at beat {beats[worst]:g}."
             )
+            if travel is not None and np.isfinite(travel).any():
+                far = int(np.nanargmax(travel))
+                text += f" Line: the paths {travel[far]:.2g} m apart at most (beat {beats[far]:g})."
+            self.summary.setText(text)
         else:
             self.summary.setText(f"Capture vs. notation, per beat: {what}.")
         if len(beats):

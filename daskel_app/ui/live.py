@@ -498,7 +498,7 @@ class OpenedCapture:
     motion: object  # Motion (BVH) or PositionMotion (Kinect CSV)
     score: Score
     prepared: tuple[LiveState, LiveResult]
-    difference: tuple  # capture_difference's (beats, values, unit)
+    difference: tuple  # capture_difference's (beats, values, unit, travel)
 
 
 def read_capture(path, control: JobControl):
