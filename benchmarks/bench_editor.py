@@ -107,6 +107,9 @@ def edit_latencies(edits: int, part: str, mode: str = "auto") -> tuple[list[floa
 
     if not w.score.for_part(part):
         push_edit(w.undo_stack, w.score, [], [Movement(part, 11, 2.0, 2.0)], "bench")
+        # the warm-up edit's solve is deferred: wait until it is timed, so that it
+        # is not counted among the measured edits
+        wait_edit_on_screen(1)
     wait_frame()
     w.edit_latencies.clear()
     for i in range(edits):

@@ -313,10 +313,6 @@ class LiveSolver:
         self._job: Job | None = None
         self._again = False  # an edit came while a job ran
         self._closed = False
-        self._inline_due = False  # an edit's GUI-thread solve waits for its turn
-        # the result being handed on was solved on the GUI thread in a turn of its
-        # own (`_inline_soon`): the window draws it in the next one
-        self.in_turn = False
         if prepared is not None:  # solved in a worker before the score was shown
             self._show(*prepared)
         elif not in_worker or is_short(score, fps, inline_movements):
@@ -330,8 +326,8 @@ class LiveSolver:
 
     @property
     def busy(self) -> bool:
-        """A job is running (or an edit waits for one, or for its turn on the GUI thread)."""
-        return self._job is not None or self._again or self._inline_due
+        """A job is running (or an edit waits for one)."""
+        return self._job is not None or self._again
 
     def _start_opening(self) -> None:
         if not self._closed and self._job is None and self._again:
@@ -346,31 +342,13 @@ class LiveSolver:
             self._again = True  # coalesced: one job after this one, on the latest score
         elif self.in_worker and not self._quick():
             self._start()
-        elif self.in_worker:
-            self._inline_soon()
         else:
+            # a short score is solved at once, in the edit's own turn, and drawn
+            # with the staff in one composition of the window: deferring it to a
+            # turn of its own split the work into two shorter stalls, but put a
+            # whole-window repaint between the edit and its frame (edit -> frame
+            # ~36 ms against ~25, over the 33 ms target)
             self._inline()
-
-    def _inline_soon(self) -> None:
-        """Solve on the GUI thread in a later turn of the event loop (`TURN_MS`): the
-        staff's repaint after the edit is drawn first, in its own turn, and edits
-        made meanwhile are solved together."""
-        if not self._inline_due:
-            self._inline_due = True
-            QTimer.singleShot(TURN_MS, self._inline_turn)
-
-    def _inline_turn(self) -> None:
-        self._inline_due = False
-        if self._closed:
-            return
-        if self._job is not None:  # (cannot happen: an edit while due coalesces)
-            self._again = True
-            return
-        self.in_turn = True
-        try:
-            self._inline()
-        finally:
-            self.in_turn = False
 
     def _quick(self) -> bool:
         """Whether the next solve cannot take long: a short score (`is_short`)

@@ -987,12 +987,11 @@ class MainWindow(QMainWindow):
     def _show_motion(self, result: LiveResult) -> None:
         """Give the viewport a solve's result (copies, ready to draw: no work here).
         A capture's prepared result, shown with the new document (`_dancer_later`),
-        and an edit's solved on the GUI thread in a turn of its own
-        (`LiveSolver.in_turn`) reach the viewport a turn of the event loop later:
-        the 3-D frame (~20–40 ms with the window's composition, on software
-        OpenGL) is not drawn in the same pass as the new staff or the solve."""
+        reaches the viewport a turn of the event loop later: the 3-D frame (~20–40
+        ms with the window's composition, on software OpenGL) is not drawn in the
+        same pass as the new staff."""
         self.shown = result
-        if self._dancer_later or (self.live is not None and self.live.in_turn):
+        if self._dancer_later:
             QTimer.singleShot(
                 TURN_MS, self, lambda: self._show_dancer(result) if self.shown is result else None
             )
