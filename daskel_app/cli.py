@@ -79,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     edit.add_argument(
         "--screenshot", metavar="OUT.png", help="save a picture of the window and exit"
     )
-    edit.add_argument("--beat", type=float, default=0.0, help="beat to show (with --screenshot)")
+    edit.add_argument("--beat", type=_beat, default=0.0, help="beat to show (with --screenshot)")
     edit.set_defaults(run=_edit)
     return parser
 
@@ -94,6 +94,18 @@ def _render(args: argparse.Namespace) -> int:
     from daskel_app.ui.staff.render import render_command
 
     return render_command(args)
+
+
+def _beat(text: str) -> float:
+    from daskel_app.notation.score import MAX_BEATS
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 <= value <= MAX_BEATS:  # (NaN is neither)
+        raise argparse.ArgumentTypeError(f"{text} is not a beat from 0 to {MAX_BEATS:,.0f}")
+    return value
 
 
 def _positive_bpm(text: str) -> float:
@@ -296,13 +308,25 @@ def _convert_ew(args: argparse.Namespace) -> int:
 
 
 def _convert(args: argparse.Namespace) -> int:
-    from daskel_app.notation.formats import load_score, save_score
+    from daskel_app.notation.formats import load_score, save_score, score_format
 
     if _suffix(args.input) in EW_SUFFIXES or _suffix(args.output) in EW_SUFFIXES:
         return _convert_ew(args)
     score = load_score(args.input)
     save_score(score, args.output)
     print(f"{args.input} → {args.output}: {len(score)} movements, {score.length_beats:g} beats")
+    if score_format(args.output, for_reading=False) == "suite":
+        from daskel_app.notation.formats.suite_json import exported
+
+        left = [m for m in score.movements if not exported(m)]
+        if left:
+            parts = ", ".join(sorted({m.part for m in left}))
+            print(
+                f"daskel: warning: {args.output}: the suite's format has no place for "
+                f"{len(left)} of the {len(score)} movements ({parts}): they are not in it "
+                "(docs/suite-mapping.md)",
+                file=sys.stderr,
+            )
     return EXIT_OK
 
 

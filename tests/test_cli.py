@@ -117,3 +117,58 @@ def test_the_editor_without_a_display_says_so_in_one_line():
     assert proc.returncode == 2
     assert "needs a display" in proc.stderr and "xvfb-run" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def _score_file(tmp_path, movements: str, tempo: str = "120") -> Path:
+    path = tmp_path / "s.daskel.json"
+    head = '{"format": "daskel-score", "version": 1, "title": "t", "beats_per_measure": 4, '
+    path.write_text(head + f'"tempo_bpm": {tempo}, "movements": [{movements}]}}')
+    return path
+
+
+def test_times_and_tempi_beyond_any_dance_are_bad_input_not_a_crash(tmp_path, capsys):
+    # (they overflowed the 1/192-beat grid, or asked for 100+ GiB of frames)
+    cases = [
+        ('{"part": "head", "code": 2, "start": 0, "duration": 1e308}', "120", "duration"),
+        ('{"part": "head", "code": 2, "start": 1e308, "duration": 1}', "120", "start"),
+        ('{"part": "head", "code": 2, "start": 0, "duration": 1e9}', "120", "duration"),
+        ('{"part": "head", "code": 2, "start": 1e7, "duration": 1}', "120", "start"),
+        ('{"part": "head", "code": 2, "start": 0, "duration": 1}', "1e-300", "tempo_bpm"),
+        ('{"part": "head", "code": 2, "start": 0, "duration": 1}', "5000", "tempo_bpm"),
+    ]
+    for movement, tempo, field in cases:
+        path = _score_file(tmp_path, movement, tempo)
+        for command in (
+            ["convert", str(path), "-o", str(tmp_path / "o.csv")],
+            ["export", str(path), "-o", str(tmp_path / "o.bvh")],
+        ):
+            assert main(command) == 2, (movement, tempo)
+            err = capsys.readouterr().err.strip().splitlines()
+            assert len(err) == 1 and str(path) in err[0] and field in err[0], err
+
+
+def test_a_motion_too_long_to_hold_is_refused_before_it_is_solved(tmp_path, capsys):
+    # 19,000 beats at 1 bpm: 316 hours, 34 million frames at 30 fps
+    path = _score_file(tmp_path, '{"part": "head", "code": 2, "start": 0, "duration": 19000}', "1")
+    assert main(["export", str(path), "-o", str(tmp_path / "o.bvh")]) == 2
+    err = capsys.readouterr().err
+    assert "frames" in err and "the most is 1,000,000" in err
+    assert not (tmp_path / "o.bvh").exists()
+
+
+def test_the_editor_refuses_a_beat_that_is_not_one(capsys):
+    import pytest
+
+    for beat in ("nan", "1e308", "-1", "x"):
+        with pytest.raises(SystemExit) as stop:
+            main(["edit", "scores/cha-cha.daskel.json", "--screenshot", "x.png", "--beat", beat])
+        assert stop.value.code == 2
+        assert "--beat" in capsys.readouterr().err
+
+
+def test_converting_to_the_suite_says_what_its_format_cannot_hold(tmp_path, capsys):
+    src = tmp_path / "a.daskel.json"
+    save_score(score(), src)
+    assert main(["convert", str(src), "-o", str(tmp_path / "a.json")]) == 0
+    err = capsys.readouterr().err
+    assert "no place for 1 of the 2 movements (support_left)" in err

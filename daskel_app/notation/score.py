@@ -22,6 +22,11 @@ DEFAULT_TEMPO_BPM = 120.0
 TIME_EPSILON = 1e-9
 GRID = 192
 DEFAULT_BEATS_PER_MEASURE = 4
+# The bounds of a usable score: 20,000 beats is over five hours at 60 bpm, and
+# the tempo range is `daskel notate --bpm`'s. Beyond them a time is a typo or a
+# corrupt file (and its animation would not fit in memory).
+MAX_BEATS = 20_000.0
+MIN_TEMPO_BPM, MAX_TEMPO_BPM = 1.0, 1000.0
 
 
 @dataclass(frozen=True)
@@ -74,12 +79,30 @@ def check_movement(m: Movement) -> None:
         raise ScoreError(f"code {m.code!r} is not a DASKEL code ({CODE_RANGES_TEXT})", field="code")
     if not part(m.part).allows(m.code):
         raise ScoreError(f"code {m.code} is not allowed for {m.part}", field="code")
-    if not _is_number(m.start) or not math.isfinite(m.start) or m.start < 0:
-        raise ScoreError(f"start {m.start!r} must be a finite number of beats ≥ 0", field="start")
+    if not _is_number(m.start) or not math.isfinite(m.start) or not 0 <= m.start < MAX_BEATS:
+        raise ScoreError(
+            f"start {_short(m.start)} must be a number of beats from 0 to {MAX_BEATS:,.0f}",
+            field="start",
+        )
     if not _is_number(m.duration) or not math.isfinite(m.duration) or m.duration <= 0:
         raise ScoreError(
-            f"duration {m.duration!r} must be a finite number of beats > 0", field="duration"
+            f"duration {_short(m.duration)} must be a finite number of beats > 0",
+            field="duration",
         )
+    if m.start + m.duration > MAX_BEATS:
+        raise ScoreError(
+            f"duration {_short(m.duration)} from beat {_short(m.start)} ends past beat "
+            f"{MAX_BEATS:,.0f}, the most a score may last",
+            field="duration",
+        )
+
+
+def _short(x: object) -> str:
+    """A number as a message shows it: short (1e+308, not 309 digits), and a
+    positive number too small to see (1e-300) as itself, not as 0.0."""
+    if _is_number(x) and math.isfinite(x):
+        return f"{x:.6g}"
+    return repr(x)
 
 
 class Score:
@@ -117,8 +140,11 @@ class Score:
         if not isinstance(self.title, str):
             raise ScoreError("title must be text", field="title")
         t = self.tempo_bpm
-        if not _is_number(t) or not math.isfinite(t) or t <= 0:
-            raise ScoreError(f"tempo {t!r} must be a positive number of bpm", field="tempo_bpm")
+        if not _is_number(t) or not math.isfinite(t) or not MIN_TEMPO_BPM <= t <= MAX_TEMPO_BPM:
+            raise ScoreError(
+                f"tempo {_short(t)} must be {MIN_TEMPO_BPM:g}–{MAX_TEMPO_BPM:g} bpm",
+                field="tempo_bpm",
+            )
         b = self.beats_per_measure
         if isinstance(b, bool) or not isinstance(b, int) or not 1 <= b <= 64:
             raise ScoreError(
@@ -372,8 +398,8 @@ def _normalised(m: Movement) -> Movement:
 
 def canonical_beat(t: float) -> float:
     """`t` as a float, snapped to the 1/192-beat grid when within TIME_EPSILON of it."""
-    if not _is_number(t) or not math.isfinite(t):
-        return t
+    if not _is_number(t) or not math.isfinite(t) or abs(t) > 1e12:
+        return t  # (check_movement refuses it)
     n = round(t * GRID)
     if abs(t * GRID - n) <= TIME_EPSILON * GRID:
         return n / GRID

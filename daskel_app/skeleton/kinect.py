@@ -12,7 +12,6 @@ frame's SpineBase is above the origin. docs/kinect.md says how and why.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from os import PathLike
 
@@ -98,6 +97,10 @@ DEFAULT_FPS = 30.0
 NOT_TRACKED, INFERRED, TRACKED = 0, 1, 2
 MAX_BYTES = 512 * 1024 * 1024
 PROGRESS_LINES = 2000  # lines between two progress reports
+
+# A Kinect v2 sees some 8 m; a coordinate beyond this is a corrupt file, not a
+# dancer (and it would overflow the notation's arithmetic).
+MAX_METRES = 1000.0
 
 
 def read_kinect_csv(
@@ -210,9 +213,12 @@ def _coordinate(text: str, number: int, field: str, path: str | PathLike[str] | 
         raise FormatError(
             f"{text.strip()!r} is not a number of metres", path=path, line=number, field=field
         ) from None
-    if not math.isfinite(value):
+    if not abs(value) <= MAX_METRES:  # (NaN and infinities fail it too)
         raise FormatError(
-            f"{text.strip()!r} is not a finite number", path=path, line=number, field=field
+            f"{text.strip()[:40]!r} is not a position within {MAX_METRES:g} m of the sensor",
+            path=path,
+            line=number,
+            field=field,
         )
     return value
 

@@ -63,12 +63,19 @@ def append_log(title: str, text: str) -> Path | None:
     return where
 
 
-def install_exception_hook(parent_of_dialogs=None) -> None:
-    """Unexpected exceptions in slots: logged to `log_path()` and shown in a dialog."""
+def install_exception_hook(parent_of_dialogs=None, unattended: bool = False) -> None:
+    """Unexpected exceptions in slots: logged to `log_path()` and shown in a dialog;
+    `unattended` (a screenshot run: no one to close a dialog), one line on
+    stderr and the process ends with status 2 instead of waiting."""
 
     def hook(kind, value, tb) -> None:
         text = "".join(traceback.format_exception(kind, value, tb))
         where = append_log("unexpected error", text)
+        if unattended:
+            details = f" (details in {where})" if where else ""
+            sys.stderr.write(f"daskel: unexpected error: {kind.__name__}: {value}{details}\n")
+            sys.stderr.flush()
+            os._exit(2)
         sys.stderr.write(text)
         from PySide6.QtWidgets import QApplication, QMessageBox
 
@@ -191,7 +198,10 @@ def run_editor(
 
     from daskel_app.ui.main_window import is_motion_file
 
-    install_exception_hook(lambda: QApplication.activeWindow() or (open_windows() or [None])[0])
+    install_exception_hook(
+        lambda: QApplication.activeWindow() or (open_windows() or [None])[0],
+        unattended=bool(screenshot),
+    )
     if not screenshot:
         start_editor(path)
         return app.exec()
@@ -199,8 +209,13 @@ def run_editor(
     window.unattended = True  # no questions: no recovery offered, nothing asked
     if path:
         errors: list[str] = []
-        window._error = lambda title, text, details="": errors.append(text)  # no dialogs
         loop = QEventLoop()
+
+        def error(title: str, text: str, details: str = "") -> None:  # no dialogs
+            errors.append(text)
+            loop.quit()  # a motion that cannot be opened: no need to wait on
+
+        window._error = error
         window.documentReady.connect(loop.quit)
         opened = window.open_path(path, ask=False)
         if opened and is_motion_file(path):

@@ -255,6 +255,14 @@ def test_nan_names_its_line_and_joint():
     assert (e.line, e.field) == (1, "Head.x")
 
 
+def test_a_position_far_beyond_the_sensor_names_its_line_and_joint():
+    # 1e300 m overflowed Skel2Laban's arithmetic and silently gave no movements
+    text = csv(row(0), row(10, {J("Head"): (0.0, 1e300, 2.0)}))
+    e = _bad(text)
+    assert (e.line, e.field) == (2, "Head.y")
+    assert "1000 m" in str(e)
+
+
 def test_a_bad_tracking_state_names_its_line():
     e = _bad(csv(row(0, state=3)))
     assert (e.line, e.field) == (1, "SpineBase.state")

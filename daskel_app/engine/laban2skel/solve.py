@@ -58,6 +58,7 @@ from daskel_app.engine.laban2skel.tracks import (
     evaluate_directions,
     evaluate_twist,
 )
+from daskel_app.errors import ScoreError
 from daskel_app.notation.score import Score
 from daskel_app.skeleton.motion import Motion, Skeleton
 
@@ -67,6 +68,7 @@ MAX_KEY_ANGLE = math.radians(95.0)  # most any joint turns between two keyframes
 REFINE_DEPTH = 4
 MIN_KEY_GAP = 0.125  # beats: refinement splits no closer (a pose that jumps stays a jump)
 LIFT_BEATS = 0.5  # how long a leg takes to leave the floor for a gesture
+MAX_FRAMES = 1_000_000  # frames of one motion: 9.3 hours at 30 fps, ~4 GB to solve
 MAX_ROLL = 0.12  # metres a planted heel may rise to keep the foot in reach
 HEEL_BACK = 0.04  # metres the heel's floor contact lies behind the ankle
 MAX_FLEX = math.radians(30.0)  # how far a gesturing foot flexes up to clear the floor
@@ -433,10 +435,20 @@ def slerp_joints(key_beats: np.ndarray, quats: np.ndarray, beats: np.ndarray) ->
 
 
 def frame_beats(score: Score, fps: float) -> np.ndarray:
-    """The beat of every frame `(frames,)`, from beat 0 to TAIL_BEATS after the end."""
+    """The beat of every frame `(frames,)`, from beat 0 to TAIL_BEATS after the end.
+    A motion of more than MAX_FRAMES frames is refused (ScoreError): it would not
+    fit in memory (some 130 bytes a joint and frame while it is solved)."""
+    if not (math.isfinite(fps) and fps > 0):
+        raise ScoreError(f"{fps!r} frames per second must be a positive number", field="fps")
     spb = score.seconds_per_beat
     seconds = (score.length_beats + TAIL_BEATS) * spb
     n_frames = int(round(seconds * fps)) + 1
+    if n_frames > MAX_FRAMES:
+        raise ScoreError(
+            f"{seconds / 3600:.3g} hours at {fps:g} fps would be {n_frames:,} frames; "
+            f"the most is {MAX_FRAMES:,} (fewer frames per second, or a shorter score)",
+            field="length",
+        )
     return np.arange(n_frames) / fps / spb
 
 
