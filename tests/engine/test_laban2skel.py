@@ -619,3 +619,31 @@ def test_a_foot_flexes_just_enough_to_clear_the_floor():
         up = _lowest_point(np.tile(ankle[i], (grid.size, 1)), turned, points) >= 0.0
         expected = grid[np.argmax(up)] if up.any() else MAX_FLEX
         assert abs(flex[i] - expected) <= grid[1], (i, flex[i], expected)
+
+
+def test_a_foot_out_of_reach_rolls_no_further_than_its_closest_approach():
+    # the closed form against a dense search over the heel's rise: the ankle,
+    # turning about the ball, comes closest to the hip there (a foot that cannot
+    # be reached stopped on end, on its ball, and snapped back flat)
+    from daskel_app.engine.laban2skel.solve import _ankle_on_ball, _closest_roll
+    from daskel_app.skeleton.dancer import default_skeleton
+
+    rig = Rig(default_skeleton())
+    rng = np.random.default_rng(2)
+    n = 200
+    ground = np.column_stack([rng.uniform(-1, 1, n), np.zeros(n), rng.uniform(-1, 1, n)])
+    heading = rng.uniform(-np.pi, np.pi, n)
+    hip = ground + np.column_stack(
+        [rng.uniform(-1.2, 1.2, n), rng.uniform(0.6, 1.0, n), rng.uniform(-1.2, 1.2, n)]
+    )
+    for side in ("left", "right"):
+        best = _closest_roll(rig, side, ground, heading, hip)
+        ankle = _ankle_on_ball(rig, side, ground, heading)
+        heels = np.linspace(0.0, best.max() + 0.2, 4001)
+        distances = np.array([np.linalg.norm(ankle(np.full(n, h)) - hip, axis=1) for h in heels])
+        top = (
+            heels[np.argmax(np.isnan(distances).any(axis=1))] if np.isnan(distances).any() else None
+        )
+        reached = np.linalg.norm(ankle(best) - hip, axis=1)
+        # no heel rise (up to the ankle over the ball) brings it closer
+        assert np.all(reached <= distances.min(axis=0) + 1e-6), top

@@ -593,8 +593,10 @@ def support_legs(
         far = down[s] & (up <= 0.0) & (norm(ankle - hip) > limit)
         if np.any(far):
             lo = heel[far].copy()
-            hi = np.full(lo.shape, MAX_ROLL)
             g, y = samples.ground[s][far], samples.yaw[s][far]
+            # no higher than where the ankle comes closest to the hip: a foot that
+            # cannot be reached rolls that far, not on to standing on its ball
+            hi = np.maximum(np.minimum(_closest_roll(rig, s, g, y, hip[far]), MAX_ROLL), lo)
             ankle_at = _ankle_on_ball(rig, s, g, y)
             for _ in range(12):  # 0.12 m / 2**12: 0.03 mm
                 mid = 0.5 * (lo + hi)
@@ -798,6 +800,44 @@ def _lowest_point(
     """Height `(n,)` of the lowest of the foot's points (rest offsets from the ankle);
     foot_world: `(n, 3, 3)`."""
     return np.min([ankle[:, 1] + apply(foot_world, v)[:, 1] for v in points], axis=0)
+
+
+def _closest_roll(
+    rig: Rig, side: str, ground: np.ndarray, heading: np.ndarray, hip: np.ndarray
+) -> np.ndarray:
+    """The heel raise `(n,)` metres at which a foot pivoting on its ball (as
+    `_ankle_on_ball`) brings the ankle closest to `hip` `(n, 3)`.
+
+    The ankle turns on a circle about the ball: its squared distance to the hip
+    is a constant plus A cos p + B sin p of the pitch p, read off scipy's
+    rotations at p = 0, π/2 and π; it is least at p = atan2(B, A) + π, taken
+    between the flat foot and the ankle straight over the ball."""
+    leg = rig.legs[side]
+    rest = rig.rest
+    pivot = rest[leg.toe] if leg.toe is not None else leg.tip
+    v = rest[leg.end] - pivot  # ball → ankle at rest
+    length = float(np.linalg.norm(v))
+    angle0 = math.atan2(v[1], math.hypot(v[0], v[2]))
+    turn = yaw_matrix(heading)
+    ball = ground + apply(turn, [-v[0], 0.0, -v[2]])
+    ball[:, 1] = pivot[1] - rig.floor
+    away = ball - hip
+
+    def reach(p: float) -> np.ndarray:  # (ball − hip)·(ankle − ball) at pitch p
+        pitched = apply(rotvec_matrix(np.array([[p, 0.0, 0.0]])), v)[0]
+        return np.sum(away * apply(turn, pitched), axis=-1)
+
+    at0, at90, at180 = reach(0.0), reach(0.5 * math.pi), reach(math.pi)
+    c = 0.5 * (at0 + at180)
+    a, b = 0.5 * (at0 - at180), at90 - c
+    top = 0.5 * math.pi - angle0  # the ankle straight over the ball
+    lowest = np.mod(np.arctan2(b, a) + math.pi, 2 * math.pi)
+    lowest = np.where(lowest > math.pi, lowest - 2 * math.pi, lowest)
+    # the least of the sinusoid between flat and `top`: inside, or at an end
+    candidates = np.stack([np.clip(lowest, 0.0, top), np.zeros_like(a), np.full_like(a, top)])
+    values = a * np.cos(candidates) + b * np.sin(candidates)
+    best = candidates[np.argmin(values, axis=0), np.arange(a.size)]
+    return length * np.sin(best + angle0) - v[1]
 
 
 def _ankle_on_ball(rig: Rig, side: str, ground: np.ndarray, heading: np.ndarray):
