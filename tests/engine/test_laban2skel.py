@@ -641,9 +641,6 @@ def test_a_foot_out_of_reach_rolls_no_further_than_its_closest_approach():
         ankle = _ankle_on_ball(rig, side, ground, heading)
         heels = np.linspace(0.0, best.max() + 0.2, 4001)
         distances = np.array([np.linalg.norm(ankle(np.full(n, h)) - hip, axis=1) for h in heels])
-        top = (
-            heels[np.argmax(np.isnan(distances).any(axis=1))] if np.isnan(distances).any() else None
-        )
         reached = np.linalg.norm(ankle(best) - hip, axis=1)
         # no heel rise (up to the ankle over the ball) brings it closer
-        assert np.all(reached <= distances.min(axis=0) + 1e-6), top
+        assert np.all(reached <= distances.min(axis=0) + 1e-6)
