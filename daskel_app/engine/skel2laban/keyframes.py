@@ -130,7 +130,7 @@ def phase_residuals(
             knots = np.concatenate([knots, [n - 1.0]])
         else:
             knots[-1] = n - 1.0
-        residuals[c] = sum(s.total - s.explained(knots) for s in sums)
+        residuals[c] = sum(s.total - s.explained(s.knots_of(knots)) for s in sums)
     return phases, residuals
 
 
@@ -152,6 +152,23 @@ class _Sums:
         self.w = np.concatenate([[0.0], np.cumsum(weight)])
         self.c = np.concatenate([[0.0], np.cumsum(weight * self.t)])
         self.cc = np.concatenate([[0.0], np.cumsum(weight * self.t * self.t)])
+        # the gaps in the weighted frames: (last weighted frame before, first after)
+        on = np.flatnonzero(weight > 0)
+        jump = np.flatnonzero(np.diff(on) > 1)
+        self.gaps = np.stack([on[jump], on[jump + 1]], axis=1).astype(float)
+
+    def knots_of(self, knots: np.ndarray) -> np.ndarray:
+        """The breaks of this group's fit for the beats `knots`: none inside a
+        gap of its weighted frames, and one at each end of every gap. A break in
+        a gap would let the fit bend where nothing is weighed, for free: the
+        phases whose beats fall in the gaps would explain more for nothing. With
+        breaks at the gap ends every run of weighted frames is fitted on its
+        own, alike for every phase."""
+        if not self.gaps.size:
+            return knots
+        lo, hi = self.gaps[:, 0], self.gaps[:, 1]
+        inside = np.any((knots[:, None] > lo) & (knots[:, None] < hi), axis=1)
+        return np.unique(np.concatenate([knots[~inside], lo, hi]))
 
     def explained(self, knots: np.ndarray) -> float:
         """How much of the weighted `sum(flat**2)` the weighted least-squares

@@ -173,9 +173,11 @@ def _phase_paths(sig: BodySignals, feet: FeetState) -> list:
     vectors: a part turns through as much of these whatever its length), its
     twist (radians: a turn about its own line changes no direction), the feet
     and the pelvis, in metres (they travel about a metre a second); a leg's
-    directions and its foot not while that foot swings into a step
-    (`swing_frames`): the swing runs from the foot's lift to its landing, not to
-    a beat, while the weight, which the planted legs follow, arrives on it."""
+    directions and its foot not while that foot swings into a step or stands
+    without the weight (`swing_frames`): the swing runs from the foot's lift to
+    its landing, and a released foot rolls off the floor from the other foot's
+    landing, not from a beat, while the weight, which the supporting legs
+    follow, arrives on its beat."""
     legs = {s: ("leg_" + s, "lower_leg_" + s) for s in SIDES}
     leg_parts = {p for pair in legs.values() for p in pair}
     units = [_unit(v) for p, v in sig.lines.items() if p not in leg_parts]
@@ -483,6 +485,9 @@ def _notate_supports(
     n = sig.frame_count
     seg, inside = _segments(frames, n)
     lifted = {s: _any_in(~feet.contact[s], seg, inside, k) for s in SIDES}
+    # a lift into a step: it comes down elsewhere or while the weight travels
+    swinging = swing_frames(sig, feet)
+    swung = {s: _any_in(swinging[s] & ~feet.contact[s], seg, inside, k) for s in SIDES}
     airborne = ~(feet.near["left"] | feet.near["right"])
     flight = _any_in(airborne, seg, inside, k)
     last_air = np.full(k, -1)
@@ -525,8 +530,9 @@ def _notate_supports(
             if not (lifted[s][i] or not same_level or gained or flight[i]):
                 w.extend(name, i)
                 continue
-            if lifted[s][i] and not travel[i] and same_level and not flight[i]:
-                # the foot came down without the weight going over it: a gesture
+            if lifted[s][i] and not (travel[i] or swung[s][i]) and same_level and not flight[i]:
+                # the foot came down where it rose without the weight going over it:
+                # a gesture
                 w.extend(name, i)
                 continue
             step = body_frame((feet.alone[s][b] - centre)[None], facing[a : a + 1])[0]

@@ -7,8 +7,9 @@ it (or between both feet on the floor). The step direction is the travel of
 the body's centre (the point over which the pelvis stands on both feet),
 estimated from the feet that carry weight, in the body-facing frame; the level
 is high where the heel is raised (relevé), low where the supporting leg is
-shorter, hip to ankle, than the stance needs (plié: the other foot on the floor
-may hold the hip down on straight legs).
+shorter, hip to ankle, than the stance needs (plié: the other foot, where it
+bears weight or stands on the tip of its ball, may hold the hip down on
+straight legs).
 """
 
 from __future__ import annotations
@@ -36,6 +37,9 @@ PLIE_SHORTENING = 0.10
 PLIE_MARGIN = 0.02
 PLACE_RADIUS = 0.07  # metres of travel under which a step is in place
 TRAVEL = 0.04  # metres the pelvis moves for a weight transfer
+# a foot whose ankle is within this of straight above its ball is risen onto it
+# as far as a foot goes (half a 45° cell)
+ON_TIP = np.radians(22.5)
 
 
 @dataclass
@@ -89,26 +93,43 @@ def _room(foot) -> np.ndarray:
     return best - foot.hip[:, 1]
 
 
-def _uncrossed(feet, estimates: dict, c: np.ndarray, sn: np.ndarray) -> dict:
+def _on_tip(foot) -> np.ndarray:
+    """`(frames,)` bool: the foot is risen onto its ball as far as it goes, its
+    ankle within ON_TIP of straight above the ball."""
+    d = foot.ankle - foot.toe
+    return d[:, 1] > np.cos(ON_TIP) * np.linalg.norm(d, axis=1)
+
+
+def _uncrossed(feet, estimates: dict, c: np.ndarray, sn: np.ndarray, contact: dict) -> dict:
     """The centre estimates with a crossing step's clearance taken out.
 
     Laban2Skel lands a foot that crosses the other's line (less than CROSS_GAP
-    to its side of it, or past it) CROSS_CLEARANCE in front of the other foot, or
-    behind it, so the legs pass each other (footsteps.py). That offset is room
-    for the legs, not travel of the body: up to CROSS_CLEARANCE of the crossed
-    foot's forward or backward offset from the other foot is not counted in the
-    centre the steps are read from. The weight is still read from where the
-    feet are."""
+    to its side of it, or past it) CROSS_CLEARANCE in front of where it would
+    land uncrossed, or behind it, so the legs pass each other (footsteps.py).
+    That offset is room for the legs, not travel of the body: up to
+    CROSS_CLEARANCE of the crossed foot's forward or backward offset from the
+    other foot's uncrossed place is not counted in the centre the steps are read
+    from. A foot keeps the clearance it landed with while it stays on the floor
+    (the other foot crossing in turn does not undo it). The weight is still read
+    from where the feet are."""
     left_axis = np.stack([c, np.zeros_like(c), -sn], axis=1)  # the dancer's left, world
     forward = np.stack([sn, np.zeros_like(c), c], axis=1)
-    out = {}
-    for s, sign in (("left", 1.0), ("right", -1.0)):
-        rel = feet[s].ankle - feet["right" if s == "left" else "left"].ankle
-        gap = sign * np.sum(rel * left_axis, axis=1)
-        ahead = np.sum(rel * forward, axis=1)
-        clearance = np.sign(ahead) * np.minimum(np.abs(ahead), CROSS_CLEARANCE)
-        out[s] = estimates[s] - np.where(gap < CROSS_GAP, clearance, 0.0)[:, None] * forward
-    return out
+    n = c.shape[0]
+    held = {s: np.zeros(n) for s in estimates}  # metres forward taken out, per frame
+    starts = []
+    for s in estimates:
+        on = contact[s].astype(np.int8)
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], on, [0]])))
+        starts += [(int(a), int(b), s) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+    for a, b, s in sorted(starts):  # contact runs in landing order, not frames
+        o = "right" if s == "left" else "left"
+        sign = 1.0 if s == "left" else -1.0
+        other = feet[o].ankle[a] - held[o][a] * forward[a]  # where the other stands uncrossed
+        rel = feet[s].ankle[a] - other
+        if sign * float(rel @ left_axis[a]) < CROSS_GAP:
+            ahead = float(rel @ forward[a])
+            held[s][a:b] = np.sign(ahead) * min(abs(ahead), CROSS_CLEARANCE)
+    return {s: estimates[s] - held[s][:, None] * forward for s in estimates}
 
 
 def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | None) -> FeetState:
@@ -160,13 +181,6 @@ def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | N
         contact[s] = near & (speed < CONTACT_SPEED)
         near_floor[s] = near
         level[s] = np.where(raise_ankle > RELEVE_RAISE, 0, 1)
-    for s in SIDES:
-        other = "right" if s == "left" else "left"
-        room = np.where(contact[other], _room(feet[other]), np.inf)
-        bent = leg_shortening(feet[s])
-        needed = leg_shortening(feet[s], np.maximum(room, 0.0))
-        limit = np.maximum(0.5 * (needed + PLIE_SHORTENING), needed + PLIE_MARGIN)
-        level[s] = np.where((level[s] == 1) & (bent > limit), 2, level[s])
     ground = sig.pelvis * np.array([1.0, 0.0, 1.0])
     # where each ball stands from the centre, body-facing, read off the first frame
     offsets = {
@@ -189,7 +203,17 @@ def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | N
     far = {s: np.where(contact[s], dist[s], np.inf) for s in SIDES}
     nearest = np.minimum(far["left"], far["right"])
     weight = {s: contact[s] & (far[s] <= nearest + WEIGHT_MARGIN) for s in SIDES}
-    estimates = _uncrossed(feet, estimates, c, sn)
+    for s in SIDES:
+        other = "right" if s == "left" else "left"
+        # the other foot holds the hip down where it bears weight, or where it can
+        # rise no further to follow the hip (a foot the weight has left is lifted)
+        holds = weight[other] | (contact[other] & _on_tip(feet[other]))
+        room = np.where(holds, _room(feet[other]), np.inf)
+        bent = leg_shortening(feet[s])
+        needed = leg_shortening(feet[s], np.maximum(room, 0.0))
+        limit = np.maximum(0.5 * (needed + PLIE_SHORTENING), needed + PLIE_MARGIN)
+        level[s] = np.where((level[s] == 1) & (bent > limit), 2, level[s])
+    estimates = _uncrossed(feet, estimates, c, sn, contact)
     wl, wr = weight["left"][:, None], weight["right"][:, None]
     count = wl.astype(float) + wr
     centre = np.where(
@@ -201,18 +225,22 @@ def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | N
 
 
 def swing_frames(sig: BodySignals, feet: FeetState) -> dict[str, np.ndarray]:
-    """Per side, `(frames,)` bool: the frames where that foot swings into a step,
-    i.e. it is off the floor in a lift that comes down more than PLACE_RADIUS
-    from where it left the floor, or while the pelvis travels more than TRAVEL
-    over the floor (the weight goes somewhere: a step in place, a weight
-    transfer). Not a leg gesture (a lift that comes down where it rose, the
-    body staying) and not a lift that never comes down."""
+    """Per side, `(frames,)` bool: the frames where that leg does not follow the
+    weight. Its foot swings into a step: off the floor in a lift that comes
+    down more than PLACE_RADIUS from where it left the floor, or while the
+    pelvis travels more than TRAVEL over the floor (the weight goes somewhere: a
+    step in place, a weight transfer). Or it is on the floor without the
+    weight: once the weight has left it, it rolls off the floor in the swing's
+    time or is left behind (Laban2Skel: from the other foot's landing, 0.6 of
+    that step), and it lands before the weight arrives. Not a leg gesture (a
+    lift that comes down where it rose, the body staying) and not a lift that
+    never comes down."""
     out = {}
     n = sig.frame_count
     for s in SIDES:
         off = ~feet.contact[s]
         edges = np.flatnonzero(np.diff(np.concatenate([[0], off.astype(np.int8), [0]])))
-        mask = np.zeros(n, dtype=bool)
+        mask = feet.contact[s] & ~feet.weight[s]
         ball = sig.feet[s].toe * [1.0, 0.0, 1.0]
         for a, b in zip(edges[::2], edges[1::2], strict=True):  # lifts, not frames
             if b >= n:
