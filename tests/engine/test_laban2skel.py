@@ -644,3 +644,26 @@ def test_a_foot_out_of_reach_rolls_no_further_than_its_closest_approach():
         reached = np.linalg.norm(ankle(best) - hip, axis=1)
         # no heel rise (up to the ankle over the ball) brings it closer
         assert np.all(reached <= distances.min(axis=0) + 1e-6)
+
+
+def test_a_pivot_turns_on_the_ball_of_the_foot_which_stays_put():
+    # (it turned about the floor point under the ankle: the ball swept 18-26 cm)
+    from daskel_app.engine.laban2skel.footsteps import plan_footsteps
+
+    pivots = 0
+    for name in ["turning-sequence", "unit-support_left", "unit-support_right"]:
+        score, motion = bundled(name)
+        rig = Rig(motion.skeleton)
+        plan = plan_footsteps(score, rig)
+        p = motion.world_positions()
+        beats = np.arange(motion.frame_count) / motion.fps / score.seconds_per_beat
+        for side, segments in plan.feet.items():
+            ball = rig.legs[side].toe
+            for seg in segments:
+                if seg.kind != "pivot":
+                    continue
+                sel = (beats >= seg.t0) & (beats <= seg.t1)
+                xz = p[sel][:, ball][:, [0, 2]]
+                assert np.linalg.norm(xz - xz[0], axis=-1).max() < 0.005, (name, seg.t0)
+                pivots += 1
+    assert pivots >= 10

@@ -618,26 +618,42 @@ class _Planner:
         gap = np.linalg.norm(a + t * ab - other)
         return max(0.0, 0.12 - gap)
 
+    def _ball_offset(self, s: str) -> np.ndarray:
+        """Where the ball of the foot is from the floor point under its ankle, in
+        the foot's own frame (facing +z) `(3,)` metres."""
+        leg = self.rig.legs[s]
+        rest = self.rig.rest
+        ball = rest[leg.toe] if leg.toe is not None else leg.tip
+        return (ball - rest[leg.end]) * np.array([1.0, 0.0, 1.0])
+
     def _pivot(self, m: Movement) -> None:
         s = m.part.rsplit("_", 1)[1]
         o = "right" if s == "left" else "left"
         a, b = m.start, m.end
         delta = -math.radians(turn_degrees(m.code))
-        pivot = self.feet[s]
+        # the foot turns on its ball: the floor point under the ankle goes round
+        # it (the ball does not slide); `bow` holds that point's arm from the ball
+        start = self.feet[s]
+        ball = start + _yaw_apply(self.foot_yaw[s], self._ball_offset(s))
+        arm = start - ball
+        pivot = ball + _yaw_apply(delta, arm)
         self._foot(
             s,
             FootSegment(
                 a,
                 b,
                 "pivot",
-                pivot,
+                start,
                 pivot,
                 self.foot_yaw[s],
                 self.foot_yaw[s] + delta,
                 self.releve[s],
                 self.releve[s],
+                0.0,
+                arm,
             ),
         )
+        self.feet[s] = pivot
         self.facing += delta
         # the free foot travels round with the body and closes beside the pivot foot
         closed = pivot + _yaw_apply(self.facing, self.lateral[o] - self.lateral[s])
@@ -1250,8 +1266,15 @@ def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> S
         f = np.where(span > 0, np.clip((beats - t0) / np.where(span > 0, span, 1.0), 0, 1), 1.0)
         e = f * f * (3.0 - 2.0 * f)  # smoothstep: the foot eases off and on
         ground[s] = seg["p0"][idx] + e[:, None] * (seg["p1"][idx] - seg["p0"][idx])
-        turn = np.where(kind == _PIVOT, f, e)
+        pivot = kind == _PIVOT
+        turn = np.where(pivot, f, e)
         yaw[s] = seg["yaw0"][idx] + (seg["yaw1"][idx] - seg["yaw0"][idx]) * turn
+        if np.any(pivot):
+            # a pivot: the floor point under the ankle goes round the ball (`bow`
+            # is its arm from the ball)
+            arm = seg["bow"][idx][pivot]
+            turned = yaw_matrix((yaw[s] - seg["yaw0"][idx])[pivot]) @ arm[..., None]
+            ground[s][pivot] = seg["p0"][idx][pivot] - arm + turned[..., 0]
         r0, r1 = seg["releve0"][idx], seg["releve1"][idx]
         releve[s] = r0 + (r1 - r0) * e
         swing, air = kind == _SWING, kind == _AIR
