@@ -667,3 +667,34 @@ def test_a_pivot_turns_on_the_ball_of_the_foot_which_stays_put():
                 assert np.linalg.norm(xz - xz[0], axis=-1).max() < 0.005, (name, seg.t0)
                 pivots += 1
     assert pivots >= 10
+
+
+def test_a_trailing_foot_leaves_the_floor_rolled_and_comes_flat_gradually():
+    # a foot rolled onto its ball at lift-off snapped flat in one frame (up to 71
+    # degrees); over a swing's first part it now unrolls. Danced at 120 fps, so
+    # that a quick step's few frames do not read as a jump: a snap is still one
+    # frame there, and 30 degrees in 1/120 s would be 3,600 degrees a second
+    from scipy.spatial.transform import Rotation
+
+    from daskel_app.engine.laban2skel.footsteps import SWING_KIND, foot_arrays, plan_footsteps
+
+    checked = 0
+    for name in ["two-step-walk", "cha-cha", "waltz-box", "turning-sequence", "unit-support_left"]:
+        score, _ = bundled(name)
+        motion = score_to_motion(score, fps=120.0)
+        rig = Rig(motion.skeleton)
+        plan = plan_footsteps(score, rig)
+        _, rotations = motion.world_transforms()
+        beats = np.arange(motion.frame_count) / motion.fps / score.seconds_per_beat
+        for side in ("left", "right"):
+            forward = Rotation.from_quat(rotations[:, rig.legs[side].end]).apply([0.0, 0.0, 1.0])
+            pitch = np.degrees(np.arcsin(np.clip(-forward[:, 1], -1.0, 1.0)))
+            seg = foot_arrays(plan, side)
+            for t0 in seg["t0"][seg["kind"] == SWING_KIND]:
+                first = int(
+                    np.searchsorted(beats, t0)
+                )  # the last frame on the floor or the first off
+                frames = slice(max(first - 1, 0), first + 12)
+                assert np.abs(np.diff(pitch[frames])).max() <= 30.0, (name, side, t0)
+                checked += 1
+    assert checked >= 40

@@ -1112,6 +1112,7 @@ class SupportSamples:
 
 _PLANTED, _SWING, _PIVOT, _AIR = 0, 1, 2, 3
 _KINDS = {"planted": _PLANTED, "swing": _SWING, "pivot": _PIVOT, "air": _AIR}
+SWING_KIND = _SWING  # `foot_arrays(...)["kind"]` of a swing
 
 
 def _segment_arrays(segments: list[FootSegment]) -> dict[str, np.ndarray]:

@@ -23,8 +23,11 @@ from scipy.spatial.transform import Rotation, RotationSpline
 
 from daskel_app.engine.laban2skel.footsteps import (
     REACH,
+    SWING_KIND,
+    SWING_TOE_UP,
     FootstepPlan,
     bearing,
+    foot_arrays,
     plan_footsteps,
     sample_plan,
 )
@@ -584,27 +587,12 @@ def support_legs(
     # a foot is down (and must stay in reach) while its leg is not lifted into a gesture
     down = {s: samples.planted[s] & (weights[s] <= 0.0) for s in SIDES}
     for s in SIDES:
-        heel = samples.releve[s].copy()
+        heel = _rolled_heels(rig, s, samples, root, hips_world, down[s])
+        # a foot that leaves the floor rolled (a trailing foot) unrolls over the
+        # first part of its swing, from the roll it had at lift-off
+        heel += _unrolling(score, rig, plan, s, beats)
         up = samples.toe_up[s]
         ankle, foot, toe = _foot_pose(rig, s, samples.ground[s], samples.yaw[s], heel, up)
-        # foot roll (LabanDancer 3.3.3): a planted foot out of the hip's reach
-        # rises onto its ball before the pelvis has to drop
-        hip = root + apply(hips_world, hip_offsets[s])
-        far = down[s] & (up <= 0.0) & (norm(ankle - hip) > limit)
-        if np.any(far):
-            lo = heel[far].copy()
-            g, y = samples.ground[s][far], samples.yaw[s][far]
-            # no higher than where the ankle comes closest to the hip: a foot that
-            # cannot be reached rolls that far, not on to standing on its ball
-            hi = np.maximum(np.minimum(_closest_roll(rig, s, g, y, hip[far]), MAX_ROLL), lo)
-            ankle_at = _ankle_on_ball(rig, s, g, y)
-            for _ in range(12):  # 0.12 m / 2**12: 0.03 mm
-                mid = 0.5 * (lo + hi)
-                over = norm(ankle_at(mid) - hip[far]) > limit
-                lo = np.where(over, mid, lo)
-                hi = np.where(over, hi, mid)
-            heel[far] = hi
-            ankle, foot, toe = _foot_pose(rig, s, samples.ground[s], samples.yaw[s], heel, up)
         ankle[:, 1] += samples.lift[s]
         ankles[s], feet[s], toes[s] = ankle, foot, toe
     # keep the feet that bear weight in reach: lower the pelvis where a leg would
@@ -800,6 +788,69 @@ def _lowest_point(
     """Height `(n,)` of the lowest of the foot's points (rest offsets from the ankle);
     foot_world: `(n, 3, 3)`."""
     return np.min([ankle[:, 1] + apply(foot_world, v)[:, 1] for v in points], axis=0)
+
+
+def _rolled_heels(
+    rig: Rig,
+    s: str,
+    samples,
+    root: np.ndarray,
+    hips_world: np.ndarray,
+    down: np.ndarray,
+) -> np.ndarray:
+    """Each frame's heel raise `(n,)` metres for the foot on side `s`: the plan's,
+    and where the foot is down and out of the hip's reach the foot roll
+    (LabanDancer 3.3.3): it rises onto its ball, as little as brings it within
+    reach and no further than where the ankle comes closest to the hip."""
+    heel = samples.releve[s].copy()
+    up = samples.toe_up[s]
+    hip = root + apply(hips_world, rig.rest[rig.legs[s].root] - rig.rest[rig.hips])
+    limit = REACH * rig.leg_length
+    ankle, _, _ = _foot_pose(rig, s, samples.ground[s], samples.yaw[s], heel, up)
+    far = down & (up <= 0.0) & (norm(ankle - hip) > limit)
+    if np.any(far):
+        lo = heel[far].copy()
+        g, y = samples.ground[s][far], samples.yaw[s][far]
+        hi = np.maximum(np.minimum(_closest_roll(rig, s, g, y, hip[far]), MAX_ROLL), lo)
+        ankle_at = _ankle_on_ball(rig, s, g, y)
+        for _ in range(12):  # 0.12 m / 2**12: 0.03 mm
+            mid = 0.5 * (lo + hi)
+            over = norm(ankle_at(mid) - hip[far]) > limit
+            lo = np.where(over, mid, lo)
+            hi = np.where(over, hi, mid)
+        heel[far] = hi
+    return heel
+
+
+UNROLL = 0.3  # the first fraction of a swing, in which a rolled foot comes flat
+UNROLL_SECONDS = 0.15  # and at least this long (a short swing: up to its toes' rise)
+
+
+def _unrolling(score: Score, rig: Rig, plan: FootstepPlan, s: str, beats: np.ndarray):
+    """The heel raise `(n,)` metres a swinging foot still has at `beats` from the
+    roll it left the floor with: that roll at the swing's start, easing to 0 over
+    its first UNROLL, or UNROLL_SECONDS of a short swing (0 outside swings, and
+    for a foot that lifted flat)."""
+    out = np.zeros(beats.shape)
+    seg = foot_arrays(plan, s)
+    if seg["t0"].size == 0:
+        return out
+    idx = np.clip(np.searchsorted(seg["t0"], beats, side="right") - 1, 0, seg["t0"].size - 1)
+    t0, t1 = seg["t0"][idx], seg["t1"][idx]
+    f = (beats - t0) / np.maximum(t1 - t0, 1e-9)
+    seconds = (t1 - t0) * score.seconds_per_beat
+    window = np.clip(UNROLL_SECONDS / np.maximum(seconds, 1e-9), UNROLL, 1.0 - SWING_TOE_UP)
+    rolling = (seg["kind"][idx] == SWING_KIND) & (f > 0.0) & (f < window)
+    if not np.any(rolling):
+        return out
+    starts, where = np.unique(t0[rolling], return_inverse=True)
+    at = sample_plan(plan, starts)
+    hips_world = yaw(at.facing).as_matrix()
+    down = at.planted[s] & (leg_gesture_weight(score, s, starts) <= 0.0)
+    roll = _rolled_heels(rig, s, at, at.pelvis, hips_world, down) - at.releve[s]
+    e = np.clip(f[rolling] / window[rolling], 0.0, 1.0)
+    out[rolling] = roll[where] * (1.0 - e)  # evenly: a short swing has few frames
+    return out
 
 
 def _closest_roll(
