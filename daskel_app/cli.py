@@ -29,7 +29,8 @@ def build_parser() -> argparse.ArgumentParser:
         "convert",
         help="convert a score between formats, chosen by extension",
         description="Formats: .daskel.json (DASKEL), .json (Microsoft Labanotation Suite), "
-        ".csv (DASKEL number notation sheet).",
+        ".csv (DASKEL number notation sheet), .ew (Eshkol-Wachman) and .lsys (an L-system "
+        "pose: a score's last pose, or a starting position).",
     )
     convert.add_argument("input", metavar="IN")
     convert.add_argument("-o", "--output", metavar="OUT", required=True)
@@ -66,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
     notate.add_argument("motion", metavar="MOTION")
     notate.add_argument("-o", "--output", metavar="OUT.daskel.json", required=True)
     notate.add_argument("--bpm", type=_positive_bpm, help="tempo: one keyframe a beat")
-    notate.add_argument("--jobs", type=int, default=1, help="processes for a folder (1)")
+    notate.add_argument("--jobs", type=_jobs, default=1, help="processes for a folder (1)")
     notate.set_defaults(run=_notate)
 
     edit = sub.add_parser(
@@ -94,6 +95,16 @@ def _render(args: argparse.Namespace) -> int:
     from daskel_app.ui.staff.render import render_command
 
     return render_command(args)
+
+
+def _jobs(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 1 <= value <= 256:
+        raise argparse.ArgumentTypeError(f"{text} is not a number of processes from 1 to 256")
+    return value
 
 
 def _beat(text: str) -> float:

@@ -172,3 +172,22 @@ def test_converting_to_the_suite_says_what_its_format_cannot_hold(tmp_path, caps
     assert main(["convert", str(src), "-o", str(tmp_path / "a.json")]) == 0
     err = capsys.readouterr().err
     assert "no place for 1 of the 2 movements (support_left)" in err
+
+
+def test_writing_into_a_missing_folder_names_the_file_asked_for(tmp_path, capsys):
+    src = tmp_path / "a.daskel.json"
+    save_score(score(), src)
+    out = tmp_path / "missing" / "a.csv"
+    assert main(["convert", str(src), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"daskel: {out}: No such file or directory"
+
+
+def test_notate_refuses_a_number_of_processes_that_is_not_one(capsys):
+    import pytest
+
+    for jobs in ("0", "-1", "two"):
+        with pytest.raises(SystemExit) as stop:
+            main(["notate", "x.bvh", "-o", "y.daskel.json", "--jobs", jobs])
+        assert stop.value.code == 2
+        assert "--jobs" in capsys.readouterr().err
