@@ -188,3 +188,10 @@ def test_bad_tempo_is_refused():
     _, motion = unit_motion("head")
     with pytest.raises(DaskelError):
         motion_to_score(motion, bpm=0)
+
+
+def test_a_tempo_outside_what_a_score_may_hold_is_refused_clearly():
+    _, motion = unit_motion("head")
+    for bpm in (0.5, 5000.0, float("nan")):
+        with pytest.raises(DaskelError, match="bpm"):
+            motion_to_score(motion, bpm=bpm)

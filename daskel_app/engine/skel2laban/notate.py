@@ -55,7 +55,7 @@ from daskel_app.engine.skel2laban.supports import (
 )
 from daskel_app.errors import DaskelError
 from daskel_app.notation.parts import part
-from daskel_app.notation.score import Movement, Score
+from daskel_app.notation.score import MAX_TEMPO_BPM, MIN_TEMPO_BPM, Movement, Score
 from daskel_app.notation.symbols import Direction, direction_code
 from daskel_app.skeleton.motion import Motion, PositionMotion
 
@@ -212,8 +212,8 @@ def motion_to_score(
     report = progress if progress is not None else _no_progress
     if frame not in ("facing", "torso"):
         raise DaskelError(f"unknown frame {frame!r} (facing, torso)")
-    if bpm is not None and not (math.isfinite(bpm) and bpm > 0):
-        raise DaskelError(f"tempo {bpm!r} must be a positive number of bpm")
+    if bpm is not None and not (math.isfinite(bpm) and MIN_TEMPO_BPM <= bpm <= MAX_TEMPO_BPM):
+        raise DaskelError(f"tempo {bpm!r} must be {MIN_TEMPO_BPM:g}–{MAX_TEMPO_BPM:g} bpm")
     if motion.frame_count < 2:
         raise DaskelError("a motion of fewer than two frames has nothing to notate")
     report(0.0)
@@ -228,6 +228,11 @@ def motion_to_score(
     frames, beats, tempo = keyframes_of(sig, smooth, bpm, feet)
     if frames.size < 2:
         raise DaskelError("the motion is too short for one beat")
+    if not MIN_TEMPO_BPM <= tempo <= MAX_TEMPO_BPM:
+        raise DaskelError(
+            f"the beats found are {60.0 / tempo:.3g} s apart, {tempo:.3g} bpm: outside "
+            f"{MIN_TEMPO_BPM:g}–{MAX_TEMPO_BPM:g} bpm; give the tempo (--bpm)"
+        )
     report(0.6)
     writer = _Writer(beats)
     start = _notate_gestures(sig, frames, writer, lambda f: report(0.6 + 0.3 * f))
