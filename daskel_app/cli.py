@@ -12,6 +12,7 @@ from collections.abc import Sequence
 
 from daskel_app import __version__
 from daskel_app.errors import DaskelError
+from daskel_app.notation.score import MAX_BEATS, MAX_TEMPO_BPM, MIN_TEMPO_BPM
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -97,36 +98,26 @@ def _render(args: argparse.Namespace) -> int:
     return render_command(args)
 
 
-def _jobs(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if not 1 <= value <= 256:
-        raise argparse.ArgumentTypeError(f"{text} is not a number of processes from 1 to 256")
-    return value
+def _ranged(convert, lo: float, hi: float, what: str):
+    """An argparse type: `convert` the text (int or float), from `lo` to `hi`."""
+    kind = "a whole number" if convert is int else "a number"
+
+    def parse(text: str):
+        try:
+            value = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {kind}") from None
+        if not lo <= value <= hi:  # (NaN is neither)
+            raise argparse.ArgumentTypeError(f"{text} is not {what} from {lo:,g} to {hi:,g}")
+        return value
+
+    return parse
 
 
-def _beat(text: str) -> float:
-    from daskel_app.notation.score import MAX_BEATS
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0.0 <= value <= MAX_BEATS:  # (NaN is neither)
-        raise argparse.ArgumentTypeError(f"{text} is not a beat from 0 to {MAX_BEATS:,.0f}")
-    return value
-
-
-def _positive_bpm(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 1.0 <= value <= 1000.0:
-        raise argparse.ArgumentTypeError(f"{text} is not between 1 and 1000 beats per minute")
-    return value
+_jobs = _ranged(int, 1, 256, "a number of processes")
+_beat = _ranged(float, 0.0, MAX_BEATS, "a beat")
+_positive_bpm = _ranged(float, MIN_TEMPO_BPM, MAX_TEMPO_BPM, "a tempo in beats per minute")
+_positive_fps = _ranged(float, 1.0, 1000.0, "a number of frames per second")
 
 
 def _notate_one(source: str, output: str, bpm: float | None) -> str:
@@ -200,16 +191,6 @@ def _report_batch(results, total: int) -> tuple[int, int]:
             print(line, file=sys.stderr)
         print(f"[{done}/{total}] {line if ok else 'failed'}", file=sys.stderr)
     return failed, done
-
-
-def _positive_fps(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 1.0 <= value <= 1000.0:
-        raise argparse.ArgumentTypeError(f"{text} is not between 1 and 1000 frames per second")
-    return value
 
 
 def _export_ew(args: argparse.Namespace) -> int:

@@ -853,6 +853,23 @@ def _unrolling(score: Score, rig: Rig, plan: FootstepPlan, s: str, beats: np.nda
     return out
 
 
+def _on_ball(rig: Rig, side: str, ground: np.ndarray, heading: np.ndarray):
+    """A foot pivoting on its ball: the ball → ankle vector at rest `(3,)`, its
+    length, its angle above the floor, the feet's headings as matrices `(n, 3,
+    3)` and the balls on the floor `(n, 3)` for floor points under the ankles
+    `ground` `(n, 3)`."""
+    leg = rig.legs[side]
+    rest = rig.rest
+    pivot = rest[leg.toe] if leg.toe is not None else leg.tip
+    v = rest[leg.end] - pivot
+    length = float(np.linalg.norm(v))
+    angle0 = math.atan2(v[1], math.hypot(v[0], v[2]))
+    turn = yaw_matrix(heading)
+    ball = ground + apply(turn, [-v[0], 0.0, -v[2]])
+    ball[:, 1] = pivot[1] - rig.floor
+    return v, length, angle0, turn, ball
+
+
 def _closest_roll(
     rig: Rig, side: str, ground: np.ndarray, heading: np.ndarray, hip: np.ndarray
 ) -> np.ndarray:
@@ -863,15 +880,7 @@ def _closest_roll(
     is a constant plus A cos p + B sin p of the pitch p, read off scipy's
     rotations at p = 0, π/2 and π; it is least at p = atan2(B, A) + π, taken
     between the flat foot and the ankle straight over the ball."""
-    leg = rig.legs[side]
-    rest = rig.rest
-    pivot = rest[leg.toe] if leg.toe is not None else leg.tip
-    v = rest[leg.end] - pivot  # ball → ankle at rest
-    length = float(np.linalg.norm(v))
-    angle0 = math.atan2(v[1], math.hypot(v[0], v[2]))
-    turn = yaw_matrix(heading)
-    ball = ground + apply(turn, [-v[0], 0.0, -v[2]])
-    ball[:, 1] = pivot[1] - rig.floor
+    v, length, angle0, turn, ball = _on_ball(rig, side, ground, heading)
     away = ball - hip
 
     def reach(p: float) -> np.ndarray:  # (ball − hip)·(ankle − ball) at pitch p
@@ -895,15 +904,7 @@ def _ankle_on_ball(rig: Rig, side: str, ground: np.ndarray, heading: np.ndarray)
     """A function giving the ankle positions `(n, 3)` of a foot that pivots on its
     ball with the heel raised by `heel` metres `(n,)` (as `_foot_pose` does),
     with what does not depend on the heel worked out once."""
-    leg = rig.legs[side]
-    rest = rig.rest
-    pivot = rest[leg.toe] if leg.toe is not None else leg.tip
-    v = rest[leg.end] - pivot  # ball → ankle at rest
-    length = float(np.linalg.norm(v))
-    angle0 = math.atan2(v[1], math.hypot(v[0], v[2]))
-    turn = yaw_matrix(heading)
-    ball = ground + apply(turn, [-v[0], 0.0, -v[2]])
-    ball[:, 1] = pivot[1] - rig.floor
+    v, length, angle0, turn, ball = _on_ball(rig, side, ground, heading)
 
     def ankle(heel: np.ndarray) -> np.ndarray:
         pitch = np.arcsin(np.clip((v[1] + heel) / length, -1.0, 1.0)) - angle0
