@@ -391,6 +391,7 @@ def test_ew_score_text_round_trip(title, steps):
         ("ew-score 1\nstep\nhead planar 1 plane=1 plane=2\n", 3, "twice"),
         ("ew-score 1\nstep\nhead jump 1\n", 3, "unknown movement"),
         ("ew-score 1\nunit 0\n", 2, "positive"),
+        ("ew-score 1\nunit 1e308\nstep\nhead rotate 2\n", 2, "at most 360"),
         ("ew-score 1\nstep\nweight up\n", 3, "weight"),
         ("ew-score 1\nstep\nhead rotate nan\n", 3, "finite"),
     ],

@@ -154,8 +154,8 @@ def parse_ew_score(text: str, path: str | PathLike[str] | None = None) -> EWScor
             if score.steps or unit_seen:
                 raise fail("one unit line, before the first step")
             unit = _number(words, 1, "unit", fail, count=2)
-            if not unit > 0:
-                raise fail("unit must be a positive number of degrees")
+            if not 0 < unit <= 360:  # (a unit past a whole turn is a typo)
+                raise fail(f"unit {unit:.6g} must be a positive number of degrees, at most 360")
             score.unit = unit
             unit_seen = True
         elif key == "step":
