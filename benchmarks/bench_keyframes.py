@@ -11,7 +11,8 @@ description, as peers only (they are not the product's):
   valleys of its angular speed (smoothed as DASKEL smooths the joints, with
   the same minimum spacing and a prominence of a quarter of its spread); the
   keyframes of all limbs together, those within the minimum spacing merged;
-- DASKEL: `keyframes.auto_keyframes`.
+- DASKEL: `notate.keyframes_of` without a tempo (the energy's peaks, one a
+  beat, and those where a foot has taken the weight since the keyframe before).
 
 The motions are Laban2Skel's, so where each step ends is known: walks of 8
 alternating forward steps at 60, 90 and 120 bpm, the two-step walk, the waltz
@@ -36,9 +37,9 @@ from daskel_app.engine.skel2laban.keyframes import (
     MIN_BEAT_SECONDS,
     PEAK_PROMINENCE,
     SMOOTH_SECONDS,
-    auto_keyframes,
     motion_energy,
 )
+from daskel_app.engine.skel2laban.notate import keyframes_of
 from daskel_app.notation.formats import load_score
 from daskel_app.notation.score import Movement, Score
 
@@ -66,6 +67,14 @@ def step_ends(score: Score) -> np.ndarray:
     """Frames where the score's support symbols end."""
     ends = sorted({m.end for m in score if m.part.startswith("support_")})
     return np.array(ends) * score.seconds_per_beat * FPS
+
+
+def daskel_keyframes(motion) -> np.ndarray:
+    """DASKEL's automatic keyframes, as `motion_to_score` finds them."""
+    sig = read_signals(motion)
+    smooth = sig.smoothed(SMOOTH_SECONDS * sig.fps)
+    frames, _, _ = keyframes_of(sig, smooth, None)
+    return frames
 
 
 def total_peaks(energy: np.ndarray, fps: float) -> np.ndarray:
@@ -130,7 +139,7 @@ def main() -> None:
         ends = ends[ends < motion.frame_count - 1]
         n = motion.frame_count
         results = [
-            score_of(auto_keyframes(energy, sig.fps), ends, n),
+            score_of(daskel_keyframes(motion), ends, n),
             score_of(total_peaks(energy, sig.fps), ends, n),
             score_of(parallel_valleys(motion.world_positions(), motion.joint_names, FPS), ends, n),
         ]

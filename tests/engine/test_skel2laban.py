@@ -195,3 +195,14 @@ def test_a_tempo_outside_what_a_score_may_hold_is_refused_clearly():
     for bpm in (0.5, 5000.0, float("nan")):
         with pytest.raises(DaskelError, match="bpm"):
             motion_to_score(motion, bpm=bpm)
+
+
+def test_the_cha_cha_notated_without_a_tempo_keeps_its_half_beat_steps():
+    # one keyframe a beat merged the chasses' half-beat steps into one (60 bpm,
+    # 4 of its 10 steps): a left-out peak where a foot has taken the weight since
+    # the keyframe before is a step of its own
+    score = load_score(ROOT / "scores" / "cha-cha.daskel.json")
+    notated = motion_to_score(score_to_motion(score, fps=30))
+    assert abs(notated.tempo_bpm - score.tempo_bpm) <= 0.05 * score.tempo_bpm
+    supports = [m for m in notated if m.part.startswith("support_")]
+    assert len(supports) >= 8

@@ -221,12 +221,16 @@ def beat_period(energy: np.ndarray, fps: float) -> float | None:
     return float(lag) if ac[lag] > MIN_REPEAT else None
 
 
-def auto_keyframes(energy: np.ndarray, fps: float) -> np.ndarray:
+def auto_keyframes(
+    energy: np.ndarray, fps: float, landings: np.ndarray | None = None
+) -> np.ndarray:
     """Keyframes `(K,)` int at the energy's peaks, with the first and last frames.
 
     Where the energy repeats with a beat (`beat_period`), only the strongest peak
     within 70% of a beat is kept, so a step whose lift and landing both peak
-    still gives one keyframe."""
+    still gives one keyframe; but a peak so left out comes back where a foot
+    took the weight since the keyframe before it (`landings`, frames): that is
+    a step of its own (the cha-cha's half-beat steps), not a lift."""
     n = energy.shape[0]
     if n < 3:
         return np.arange(n)
@@ -242,6 +246,15 @@ def auto_keyframes(energy: np.ndarray, fps: float) -> np.ndarray:
         for p in peaks[np.argsort(-energy[peaks], kind="stable")]:  # K peaks, not frames
             if all(abs(int(p) - q) >= 0.7 * period for q in keep):
                 keep.append(int(p))
+        if landings is not None and len(landings):
+            landed = np.sort(np.asarray(landings, dtype=int))
+            for p in sorted(set(peaks.tolist()) - set(keep)):
+                before = max((q for q in keep if q < p), default=0)
+                after = min((q for q in keep if q > p), default=n)
+                between = np.any((landed > before) & (landed <= p))
+                # a landing since the keyframe before, and another before the next
+                if between and np.any((landed > p) & (landed <= after)):
+                    keep.append(int(p))
         peaks = np.array(sorted(keep), dtype=int)
     # drop a peak too close to the first or last frame to be a beat of its own
     gap = MIN_BEAT_SECONDS * fps / 2

@@ -157,7 +157,12 @@ def keyframes_of(
         beats = _snap(keys / period)
         keep = np.concatenate([[True], np.diff(frames) > 0])
         return frames[keep], beats[keep], float(bpm)
-    frames = auto_keyframes(motion_energy(sig.joints, sig.fps), sig.fps)
+    if feet is None:
+        feet = read_feet(smooth, smooth.rest_heights)
+    landings = np.concatenate(
+        [np.flatnonzero(np.diff(feet.weight[s].astype(int)) > 0) + 1 for s in SIDES]
+    )
+    frames = auto_keyframes(motion_energy(sig.joints, sig.fps), sig.fps, landings)
     if frames.size > 2:
         period = float(np.median(np.diff(frames)))
     else:
