@@ -153,7 +153,9 @@ def test_a_changed_step_moves_the_later_frames_along_in_the_figure(qtbot, window
         assert_shows_the_full_solve(window)
 
 
-def test_results_are_shown_in_order_and_a_stale_one_never(qtbot, window, monkeypatch):
+def hold_solves(monkeypatch) -> tuple[threading.Event, threading.Event]:
+    """Make the worker's solves wait: `entered` is set when one starts, and it
+    goes on once `gate` is set."""
     from daskel_app.ui import live
 
     gate, entered = threading.Event(), threading.Event()
@@ -165,6 +167,13 @@ def test_results_are_shown_in_order_and_a_stale_one_never(qtbot, window, monkeyp
         return solve(state, snapshot, revision)
 
     monkeypatch.setattr(live.LiveState, "solve", held_solve)
+    return gate, entered
+
+
+def test_results_are_shown_in_order_and_a_stale_one_never(qtbot, window, monkeypatch):
+    from daskel_app.ui import live
+
+    gate, entered = hold_solves(monkeypatch)
     shown: list[int] = []
     window.motionUpdated.connect(lambda: shown.append(window.shown.revision))
     rapid_edits(window)
@@ -186,18 +195,9 @@ def test_results_are_shown_in_order_and_a_stale_one_never(qtbot, window, monkeyp
 
 def test_a_solve_of_a_closed_document_never_reaches_the_next(qtbot, window, monkeypatch):
     from daskel_app.notation.score import Movement
-    from daskel_app.ui import live
     from daskel_app.ui.commands import push_edit
 
-    gate, entered = threading.Event(), threading.Event()
-    solve = live.LiveState.solve
-
-    def held_solve(state, snapshot, revision):
-        entered.set()
-        assert gate.wait(20)
-        return solve(state, snapshot, revision)
-
-    monkeypatch.setattr(live.LiveState, "solve", held_solve)
+    gate, entered = hold_solves(monkeypatch)
     old = window.score.for_part("support_left")[0]
     push_edit(window.undo_stack, window.score, [old], [Movement(old.part, 18, 0.0, 1.0)], "e")
     assert entered.wait(20)
