@@ -487,6 +487,12 @@ def _changed_window(old: list, new: list) -> tuple[float, float]:
     j = 0
     while j < n - i and _same_segment(old[-1 - j], new[-1 - j]):
         j += 1
+    return _window(old, new, i, j)
+
+
+def _window(old: list, new: list, i: int, j: int) -> tuple[float, float]:
+    """The beats of the segments that differ, the first `i` and last `j` being
+    the same in both lists."""
     changed_old, changed_new = old[i : len(old) - j], new[i : len(new) - j]
     changed = changed_old + changed_new
     hi = new[len(new) - j][0] if j > 0 else math.inf
@@ -524,13 +530,7 @@ def _changed_window_rows(
         j = int(np.argmin(same)) if not same.all() else n - i
     else:
         j = 0
-    changed_old, changed_new = old[i : len(old) - j], new[i : len(new) - j]
-    changed = changed_old + changed_new
-    hi = new[len(new) - j][0] if j > 0 else math.inf
-    if changed_old and changed_new and _same_end(changed_old[-1], changed_new[-1]):
-        # both end in the same state at the same beat: the hold after is unchanged
-        hi = changed_new[-1][1]
-    return min(s[0] for s in changed), hi
+    return _window(old, new, i, j)
 
 
 def _same_end(a: tuple, b: tuple) -> bool:
