@@ -180,9 +180,12 @@ class LiveSession:
         self._directions: dict[str, DirectionTrack] = {}
         self._twists: dict[str, TwistTrack] = {}
         self._part_keys: dict[str, np.ndarray] = {}
+        self._all_keys = None
         check = self._check
         for name in GESTURE_PARTS:
             self._rebuild_track(name)
+        # every part's keys, sorted, with repeats: an edit swaps one part's in and out
+        self._all_keys = np.sort(np.concatenate(list(self._part_keys.values())))
         beats = self._key_beats()
         check()
         rotations = solve_gesture_poses(self.rig, self._directions, self._twists, beats)
@@ -220,14 +223,19 @@ class LiveSession:
         self._directions[name] = direction
         self._twists[name] = twist
         keys = direction.key_beats() + arc_midpoints(direction) + twist.key_beats()
-        self._part_keys[name] = np.array(keys, dtype=float)
+        new_keys = np.sort(np.array(keys, dtype=float))
+        old_keys = self._part_keys.get(name)
+        self._part_keys[name] = new_keys
+        if self._all_keys is not None and old_keys is not None:
+            self._all_keys = _swap_sorted(self._all_keys, old_keys, new_keys)
         return old
 
     def _key_beats(self) -> np.ndarray:
         """The keyframe beats the tracks ask for (before refinement): the same as
         solve.key_beats, from the parts' keys kept since their tracks were built."""
         ends = np.array([0.0, self.score.length_beats + TAIL_BEATS])
-        out = np.unique(np.concatenate([ends, *self._part_keys.values()]))
+        out = np.insert(self._all_keys, np.searchsorted(self._all_keys, ends), ends)
+        # repeats and keys within 1e-9 of the one before go (as unique, then that)
         keep = np.concatenate([[True], np.diff(out) > 1e-9])
         return out[keep]
 
@@ -368,9 +376,10 @@ class LiveSession:
         m = old.beats.size
         base = self._key_beats()
         # keyframes refinement added outside the window stay, inside they are made again
-        refined = np.setdiff1d(old.beats, self._base_beats)
+        refined = old.beats[~_in_sorted(self._base_beats, old.beats)]
         refined = refined[(refined < lo - 1e-9) | (refined > hi + 1e-9)]
-        beats = np.union1d(base, refined)
+        refined = refined[~_in_sorted(base, refined)]
+        beats = np.insert(base, np.searchsorted(base, refined), refined)
         n = beats.size
         inside = (beats >= lo - 1e-9) & (beats <= hi + 1e-9)
         # keyframes outside the window are the old ones, found by their beat
@@ -407,7 +416,7 @@ class LiveSession:
         # refinement will most likely split where it split before: the old keyframes
         # inside (a, b) that are gone are solved in the same call, ready for it
         gone = old.beats[(old.beats > a) & (old.beats < b)]
-        gone = gone[~np.isin(gone, beats)]
+        gone = gone[~_in_sorted(beats, gone)]
         spare = np.zeros((0, *old.rotations.shape[1:]))
         if np.any(todo_sub) or gone.size:
             # only the moved groups when no keyframe is new (the common edit: a code)
@@ -491,17 +500,41 @@ class LiveSession:
         """Frames whose slerp uses a keyframe inside [lo, hi] (old keys or new)."""
         if lo > hi:
             return self._beats.size, -1  # none (an empty range that min/max can widen)
-        keys = np.union1d(self._keys.beats, self._old_key_beats)
-        before = keys[keys < lo - 1e-9]
-        after = keys[keys > hi + 1e-9]
-        a = before[-1] if before.size else -math.inf
-        b = after[0] if after.size else math.inf
+        a, b = -math.inf, math.inf
+        for keys in (self._keys.beats, self._old_key_beats):  # both sorted
+            i = int(np.searchsorted(keys, lo - 1e-9, side="left"))
+            j = int(np.searchsorted(keys, hi + 1e-9, side="right"))
+            if i > 0:
+                a = max(a, float(keys[i - 1]))
+            if j < keys.size:
+                b = min(b, float(keys[j]))
         return self._frame_range(a, b)
 
     def _frame_range(self, a: float, b: float) -> tuple[int, int]:
         first = int(np.searchsorted(self._beats, a - 1e-9, side="left"))
         last = int(np.searchsorted(self._beats, b + 1e-9, side="right")) - 1
         return max(first - 1, 0), min(last + 1, self._beats.size - 1)
+
+
+def _in_sorted(table: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Whether each of `values` is in the sorted array `table` (as np.isin)."""
+    if table.size == 0:
+        return np.zeros(values.shape, dtype=bool)
+    idx = np.clip(np.searchsorted(table, values), 0, table.size - 1)
+    return table[idx] == values
+
+
+def _swap_sorted(table: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """The sorted array `table` (with repeats) with the sorted values `old`
+    (each in it, as often as `old` holds it) taken out and the sorted values
+    `new` put in: what sorting the changed concatenation gives, without sorting
+    it."""
+    rank = np.arange(old.size) - np.searchsorted(old, old, side="left")  # among repeats
+    at = np.searchsorted(table, old, side="left") + rank
+    if at.size and (at[-1] >= table.size or np.any(table[at] != old)):
+        raise ValueError("the values to take out are not all in the table")
+    kept = np.delete(table, at)
+    return np.insert(kept, np.searchsorted(kept, new), new)
 
 
 def _changed_window(old: list, new: list) -> tuple[float, float]:

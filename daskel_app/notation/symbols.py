@@ -71,12 +71,16 @@ _HORIZONTAL = {
 _TURN_FRACTIONS = {1: "1/8", 2: "1/4", 3: "3/8", 4: "1/2", 5: "5/8", 6: "3/4", 7: "7/8", 8: "whole"}
 
 
+_DIRECTION_SET = frozenset(DIRECTION_CODES)
+_TURN_SET = frozenset(TURN_CODES)
+
+
 def is_direction(code: int) -> bool:
-    return code in DIRECTION_CODES
+    return code in _DIRECTION_SET
 
 
 def is_turn(code: int) -> bool:
-    return code in TURN_CODES
+    return code in _TURN_SET
 
 
 def is_valid_code(code: object) -> bool:

@@ -26,7 +26,7 @@ LEFT = np.array([1.0, 0.0, 0.0])
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Dot products along the last axis (broadcasting)."""
-    return np.sum(a * b, axis=-1)
+    return np.add.reduce(a * b, axis=-1)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -39,7 +39,7 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def norm(v: np.ndarray, keepdims: bool = False) -> np.ndarray:
     """Euclidean lengths along the last axis (as `np.linalg.norm(v, axis=-1)`)."""
-    return np.sqrt(np.sum(v * v, axis=-1, keepdims=keepdims))
+    return np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=keepdims))
 
 
 def normalize(v: np.ndarray) -> np.ndarray:

@@ -185,14 +185,21 @@ def build_track(
     resets = _reset_beats(score, name, above)
     supports = _support_starts(score, name)
     twist = build_twist_track(score, name, supports)
+    segments = track.segments
+    leg = name.startswith(("leg_", "lower_leg_"))  # effective_end, inline
     for m in score.for_part(name):
         if is_turn(m.code):
             continue
-        end = effective_end(score, name, m.start, m.end, supports)
-        # a reset to 'following' between the last symbol and this one
-        state = _apply_resets(track, state, resets, until=m.start)
+        start, end = m.start, m.end
+        if leg:
+            i = bisect.bisect_right(supports, start)
+            if i < len(supports) and supports[i] < end:
+                end = supports[i]
+        if resets:
+            # a reset to 'following' between the last symbol and this one
+            state = _apply_resets(track, state, resets, until=start)
         target = _target(name, m.code)
-        track.segments.append((m.start, end, state, target))
+        segments.append((start, end, state, target))
         state = target
     _apply_resets(track, state, resets, until=math.inf)
     return track, twist
