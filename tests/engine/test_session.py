@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from daskel_app.engine.laban2skel.footsteps import FootSegment, plan_footsteps
 from daskel_app.engine.laban2skel.solve import score_to_motion
-from daskel_app.engine.session import LiveSession
+from daskel_app.engine.session import LiveSession, _in_sorted, _swap_sorted
 from daskel_app.errors import ScoreError
 from daskel_app.notation.formats import load_score
 from daskel_app.notation.parts import PART_NAMES
@@ -330,3 +330,26 @@ def test_a_full_solve_checks_between_its_stages_and_stops_where_the_check_raises
     with pytest.raises(Stop):
         LiveSession(score, check=stop_at_third)
     assert len(done) == 3 < stages
+
+
+_BEATS = st.lists(st.sampled_from([0.0, 0.25, 0.5, 1.0, 1.0 + 1e-10, 2.0, 3.5]), max_size=12)
+
+
+@given(rest=_BEATS, old=_BEATS, new=_BEATS)
+def test_keys_swapped_in_and_out_are_what_sorting_gives(rest, old, new):
+    # the session keeps every part's keyframe beats in one sorted array with
+    # repeats; an edit takes one part's out and puts its new ones in
+    table = np.sort(np.array(rest + old, dtype=float))
+    got = _swap_sorted(table, np.sort(np.array(old, dtype=float)), np.sort(np.array(new)))
+    np.testing.assert_array_equal(got, np.sort(np.array(rest + new, dtype=float)))
+
+
+def test_keys_not_in_the_table_are_refused():
+    with pytest.raises(ValueError):
+        _swap_sorted(np.array([0.0, 1.0]), np.array([0.5]), np.array([2.0]))
+
+
+@given(table=_BEATS, values=_BEATS)
+def test_membership_in_a_sorted_table_is_isin(table, values):
+    t, v = np.unique(np.array(table, dtype=float)), np.array(values, dtype=float)
+    np.testing.assert_array_equal(_in_sorted(t, v), np.isin(v, t))
