@@ -31,7 +31,7 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 from scipy.optimize import leastsq
 
-from daskel_app.engine.laban2skel.geometry import apply, transpose, yaw_matrix
+from daskel_app.engine.laban2skel.geometry import apply, norm, transpose, yaw_matrix
 from daskel_app.engine.laban2skel.rig import SIDES, Rig
 
 GRAVITY = 9.81
@@ -266,10 +266,11 @@ class _Block:
         accel += self.c_next[:, None] * after
         parts = [W_SMOOTH * accel.ravel(), W_PLAN * (here - self.planned).ravel()]
         lipm = np.zeros((self.n, 2))
+        floor = here[:, ::2]  # x and z
         for s in SIDES:
-            pendulum = self.omega2[s][:, None] * (here[:, [0, 2]] - self.ankle[s][:, [0, 2]])
-            lipm += np.where(self.single[s][:, None], accel[:, [0, 2]] - pendulum, 0.0)
-            stretch = np.linalg.norm(here + self.hip[s] - self.ankle[s], axis=-1) - self.comfort
+            pendulum = self.omega2[s][:, None] * (floor - self.ankle[s][:, ::2])
+            lipm += np.where(self.single[s][:, None], accel[:, ::2] - pendulum, 0.0)
+            stretch = norm(here + self.hip[s] - self.ankle[s]) - self.comfort
             parts.append(W_COMFORT * np.where(self.planted[s], stretch, 0.0))
         parts.append(W_PHYSICS * lipm.ravel())
         return np.concatenate(parts)
@@ -283,7 +284,7 @@ class _Block:
         k = np.arange(n)
         for i, s in enumerate(SIDES):
             d = here + self.hip[s] - self.ankle[s]
-            unit = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-12)
+            unit = d / np.maximum(norm(d, keepdims=True), 1e-12)
             rows = (6 * n + i * n + k)[:, None]
             jac[rows, 3 * k[:, None] + np.arange(3)] = W_COMFORT * np.where(
                 self.planted[s][:, None], unit, 0.0
