@@ -11,9 +11,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from PySide6.QtWidgets import QMessageBox, QPushButton
+from PySide6.QtWidgets import QPushButton
 
 from daskel_app.ui.app import prepare_application
+from tests.ui.editor.harness import answer_dialogs
 
 ROOT = Path(__file__).parents[3]
 CHA_CHA = ROOT / "scores" / "cha-cha.daskel.json"
@@ -30,12 +31,7 @@ def _window(qtbot, monkeypatch, **switches):
     from daskel_app.ui.main_window import MainWindow
 
     errors: list[str] = []
-    monkeypatch.setattr(
-        QMessageBox, "critical", staticmethod(lambda parent, title, text, *a: errors.append(text))
-    )
-    monkeypatch.setattr(
-        QMessageBox, "warning", staticmethod(lambda *a: QMessageBox.StandardButton.Discard)
-    )
+    answer_dialogs(monkeypatch, errors)
     for name, value in switches.items():
         monkeypatch.setattr(MainWindow, name, value)
     w = MainWindow()

@@ -17,6 +17,7 @@ from PySide6.QtCore import QPoint, Qt
 from PySide6.QtWidgets import QMessageBox
 
 from daskel_app.ui.app import prepare_application
+from tests.ui.editor.harness import answer_dialogs
 
 ROOT = Path(__file__).parents[3]
 CHA_CHA = ROOT / "scores" / "cha-cha.daskel.json"
@@ -33,12 +34,7 @@ def window(qtbot, qapp, monkeypatch):
     from daskel_app.ui.main_window import MainWindow
 
     errors: list[str] = []
-    monkeypatch.setattr(
-        QMessageBox, "critical", staticmethod(lambda parent, title, text, *a: errors.append(text))
-    )
-    monkeypatch.setattr(
-        QMessageBox, "warning", staticmethod(lambda *a: QMessageBox.StandardButton.Discard)
-    )
+    answer_dialogs(monkeypatch, errors)
     w = MainWindow()
     w.errors = errors
     w.show()
@@ -167,6 +163,16 @@ def test_a_bad_file_leaves_the_document_open_with_an_error(window, tmp_path):
     from daskel_app.ui.app import log_path
 
     assert str(bad) in log_path().read_text(encoding="utf-8")
+
+
+def test_an_error_with_details_is_shown_and_the_document_stays(window):
+    # the box with details runs its own event loop (exec): the checks answer
+    # it, so a check that meets one fails on its assertions and does not hang
+    score = window.score
+    window._error("Cannot open the file", "what went wrong", details="where it went wrong")
+    assert window.errors == ["what went wrong"]
+    assert window.score is score
+    assert window.statusBar().currentMessage() == "what went wrong"
 
 
 def test_closing_a_modified_score_asks_to_save(qtbot, window, monkeypatch):

@@ -16,6 +16,36 @@ import pytest
 ROOT = Path(__file__).parents[3]
 
 
+def answer_dialogs(monkeypatch, errors: list[str]) -> None:
+    """Make the editor's message boxes return at once in a check: the texts of
+    error boxes (`QMessageBox.critical`, and boxes run with `exec`, such as an
+    error with details or the unexpected-error box) go to `errors`, warnings
+    (save before closing?) are answered Discard and an unexpected question
+    Cancel, its text in `errors` too. A check that meets a dialog it did not
+    expect then fails on its assertions, instead of waiting for a click until
+    the run's timeout."""
+    from PySide6.QtWidgets import QMessageBox
+
+    def critical(parent, title, text, *a):
+        errors.append(text)
+        return QMessageBox.StandardButton.Ok
+
+    def question(parent, title, text, *a):
+        errors.append(f"unexpected question: {text}")
+        return QMessageBox.StandardButton.Cancel
+
+    def run(box):
+        errors.append(box.text())
+        return int(QMessageBox.StandardButton.Ok.value)
+
+    monkeypatch.setattr(QMessageBox, "critical", staticmethod(critical))
+    monkeypatch.setattr(QMessageBox, "question", staticmethod(question))
+    monkeypatch.setattr(
+        QMessageBox, "warning", staticmethod(lambda *a: QMessageBox.StandardButton.Discard)
+    )
+    monkeypatch.setattr(QMessageBox, "exec", run)
+
+
 def run_checks(checks: Path, tmp: Path) -> tuple[dict[str, str | None], str]:
     """Run the pytest checks in `checks` under the display; each check's failure
     text (None when it passed) by name, and the tail of the run's output."""

@@ -183,13 +183,12 @@ def answers(monkeypatch):
         state["asked"].append(text)
         return state["answers"].pop(0)
 
+    # (imported here: this file also runs as the crashing editor's script,
+    # where the tests package is not on the path)
+    from tests.ui.editor.harness import answer_dialogs
+
+    answer_dialogs(monkeypatch, state["errors"])
     monkeypatch.setattr(QMessageBox, "question", staticmethod(question))
-    monkeypatch.setattr(
-        QMessageBox, "warning", staticmethod(lambda *a: QMessageBox.StandardButton.Discard)
-    )
-    monkeypatch.setattr(
-        QMessageBox, "critical", staticmethod(lambda p, t, text, *a: state["errors"].append(text))
-    )
     return state
 
 

@@ -24,6 +24,7 @@ NAMES = [
     "test_the_timeline_slider_scrubs_the_staff_and_the_dancer",
     "test_saving_and_reopening_gives_the_edited_score",
     "test_a_bad_file_leaves_the_document_open_with_an_error",
+    "test_an_error_with_details_is_shown_and_the_document_stays",
     "test_closing_a_modified_score_asks_to_save",
     "test_a_motion_opens_with_its_notation_and_the_comparison",
     "test_a_kinect_capture_opens_with_its_notation_its_ghost_and_the_comparison",

@@ -28,6 +28,7 @@ from PySide6.QtGui import QDragEnterEvent, QDropEvent, QImage
 from PySide6.QtWidgets import QApplication, QFileDialog, QMessageBox
 
 from daskel_app.ui.app import prepare_application
+from tests.ui.editor.harness import answer_dialogs
 
 ROOT = Path(__file__).parents[3]
 SCORES = ROOT / "scores"
@@ -47,12 +48,7 @@ def qapp():
 def errors(monkeypatch):
     """Error dialogs answered at once; their texts."""
     seen: list[str] = []
-    monkeypatch.setattr(
-        QMessageBox, "critical", staticmethod(lambda parent, title, text, *a: seen.append(text))
-    )
-    monkeypatch.setattr(
-        QMessageBox, "warning", staticmethod(lambda *a: QMessageBox.StandardButton.Discard)
-    )
+    answer_dialogs(monkeypatch, seen)
     return seen
 
 
