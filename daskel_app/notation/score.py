@@ -269,19 +269,21 @@ class Score:
         """Remove a movement; ScoreError if the score does not hold it."""
         m = _normalised(m)
         column = self._by_part.get(m.part)
-        if column is None or m not in column:
+        at = -1 if column is None else _index(column, m)
+        if at < 0:
             raise ScoreError(f"the score holds no {m}")
-        column.remove(m)
+        del column[at]
         self._notify(ScoreChange(m, None))
         return m
 
     def replace(self, old: Movement, new: Movement) -> Movement:
         """Put `new` in place of `old` in one step; ScoreError (and no change) if invalid."""
         new, old = _normalised(new), _normalised(old)
-        if old not in self._by_part.get(old.part, []):
+        column = self._by_part.get(old.part, [])
+        if _index(column, old) < 0:
             raise ScoreError(f"the score holds no {old}")
         self.check(new, ignore=old)
-        self._by_part[old.part].remove(old)
+        del column[_index(column, old)]
         bisect.insort(self._by_part[new.part], new, key=lambda x: x.start)
         self._notify(ScoreChange(old, new))
         return new
@@ -386,6 +388,21 @@ class Score:
 
 
 _PART_ORDER = {name: i for i, name in enumerate(PART_NAMES)}
+
+
+def _index(column: list[Movement], m: Movement) -> int:
+    """Where `m` is in a part's column (sorted by start), or -1: a search by
+    its start, not a comparison with every movement."""
+    i = bisect.bisect_left(column, m.start, key=_start)
+    while i < len(column) and column[i].start == m.start:
+        if column[i] == m:
+            return i
+        i += 1
+    return -1
+
+
+def _start(m: Movement) -> float:
+    return m.start
 
 
 def _sort_key(m: Movement) -> tuple[float, int, int]:
