@@ -16,7 +16,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from daskel_app import api
-from daskel_app.engine.skel2laban.notate import _passing
+from daskel_app.engine.skel2laban.notate import _join_twist_runs, _passing, _runs, _Writer
 from daskel_app.notation.score import Movement, Score
 
 # each movement 45°, one cell on from where the part is (none passes through a
@@ -66,3 +66,63 @@ def test_passing_reads_the_velocity_at_the_keyframes() -> None:
     # moving on unchanged mid-movement at 15, 45 and 105; at 30 the speed
     # doubles, at 60 the part stops, at 75 it is still, at 90 it starts back
     assert got.tolist() == [False, True, False, True, False, False, False, True, False]
+
+
+# turns about their own lines: 1/8 clockwise, 1/4 counter-clockwise, back 1/8
+# clockwise (each 45° or 90° on from where the last left the part)
+TURNS = [31, 42, 31]
+
+
+def _turns_back(name: str, beats: float, bpm: float) -> list[tuple[int, float, float]]:
+    score = Score(
+        "turns", 60, 4, [Movement(name, c, beats * k, beats) for k, c in enumerate(TURNS)]
+    )
+    notated = api.motion_to_score(api.score_to_motion(score, fps=30), bpm=bpm)
+    return [(m.code, m.start, m.duration) for m in notated.for_part(name)]
+
+
+@pytest.mark.parametrize("bpm", [60.0, 120.0])
+@pytest.mark.parametrize("beats", [1.0, 2.0, 3.0])
+@pytest.mark.parametrize("name", ["body", "head", "upper_arm_right"])
+def test_long_turns_come_back_whole(name: str, beats: float, bpm: float) -> None:
+    # a turn over two or more keyframe intervals passes a share of its angle at
+    # each keyframe inside it: still one turn, from its start to its end (it
+    # came back as a turn in one interval and nothing, or as two 1/8 turns for
+    # a 1/4); the head's turn moves no joint, so the phase is the paths' alone
+    scale = bpm / 60.0
+    expected = [(c, beats * k * scale, beats * scale) for k, c in enumerate(TURNS)]
+    assert _turns_back(name, beats, bpm) == expected
+
+
+@pytest.mark.parametrize("beats", [1.0, 2.0, 3.0])
+def test_long_thigh_turns_come_back_whole(beats: float) -> None:
+    # (at 120 bpm the 3-beat one is read 1/8 beat early: docs/skel2laban.md)
+    expected = [(c, beats * k, beats) for k, c in enumerate(TURNS)]
+    assert _turns_back("leg_left", beats, 60.0) == expected
+
+
+def test_a_twist_run_with_another_symbol_in_it_stays_interval_by_interval() -> None:
+    # the head's 1/4 turn read as two 1/8 turns over beats 0-1 and 1-2, with a
+    # direction symbol written in 1-2 (a capture can do both at once): one
+    # turn over 0-2 would overlap it, so the turns stay as written
+    w = _Writer(np.array([0.0, 1.0, 2.0]))
+    w.moves["head"] = [[31, 0.0, 1.0], [11, 1.0, 1.5], [31, 1.5, 2.0]]
+    w.twist_runs = [("head", 0, 2)]
+    _join_twist_runs(w)
+    assert w.moves["head"] == [[31, 0.0, 1.0], [11, 1.0, 1.5], [31, 1.5, 2.0]]
+    # without it, they are one 1/4 turn over both beats
+    w.moves["head"] = [[31, 0.0, 1.0], [31, 1.0, 2.0]]
+    _join_twist_runs(w)
+    assert w.moves["head"] == [[32, 0.0, 2.0]]
+
+
+def test_twist_runs_join_intervals_of_about_one_speed() -> None:
+    d = np.radians
+    # 22.5° twice (a 45° turn over two beats), then still: one run
+    assert _runs(d(np.array([22.5, 22.5, 0.0, 0.0]))) == [(0, 2)]
+    # a turn one way, then back: two movements, no run
+    assert _runs(d(np.array([45.0, -45.0]))) == []
+    # a 45° turn, then noise of 8° the same way: not the same speed, no run
+    assert _runs(d(np.array([45.0, 8.0]))) == []
+    # slow and steady, 7.5° an interval for six (45° over 3 beats at 2 keys a beat)
+    assert _runs(d(np.full(6, 7.5))) == [(0, 6)]

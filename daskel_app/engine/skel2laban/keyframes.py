@@ -25,6 +25,7 @@ PEAK_PROMINENCE = 0.25  # of the energy's standard deviation
 MAX_BEAT_SECONDS = 3.0  # the longest beat automatic keyframes look for
 MIN_REPEAT = 0.3  # autocorrelation above which the energy has a beat
 PHASE_WINDOW = 1  # frames either side of the paths' phase that the energy may move it
+PHASE_HALF = 0.1  # frames from halfway between two within which the paths choose neither
 ENERGY_EDGE = 2.0  # σ of the energy's smoothing (+ a frame) at the ends it does not weigh
 
 
@@ -74,13 +75,15 @@ def beat_frames(
     period = 60.0 / bpm * fps
     if n < 2:
         return np.zeros(1)
-    coarse = round(beat_phase(paths, period))
+    found = beat_phase(paths, period)
+    coarse = round(found)
     frames = np.arange(n, dtype=float)
     # the energy's smoothing and differences reach past the motion's ends: a
     # beat within that of the first or last frame reads their padding, not
     # the motion (it pulled walks that start on frame 0 a frame late)
     edge = ENERGY_EDGE * max(SMOOTH_SECONDS * fps, 0.5) + 1.0
     best, best_score = coarse % period, -np.inf
+    scores = []
     for shift in range(-PHASE_WINDOW, PHASE_WINDOW + 1):
         phase = (coarse + shift) % period
         beats = np.arange(phase, n - 1 + 1e-9, period)
@@ -93,8 +96,15 @@ def beat_frames(
             best = coarse % period
             break
         score = float(np.interp(inner, frames, energy).mean())
+        scores.append(score)
         if score > best_score + 1e-9:
             best, best_score = phase, score
+    else:
+        if max(scores) - min(scores) <= 1e-9 and abs(found % 1.0 - 0.5) > PHASE_HALF:
+            # the same energy at every candidate (no joint moves: a part turning
+            # about its own line): the paths' frame stands, unless they put
+            # the phase about halfway between two (then the first, as before)
+            best = coarse % period
     keys = np.arange(best, n - 1 + 1e-9, period)
     if best >= max(lead, 0.5):
         keys = np.concatenate([[0.0], keys])

@@ -68,7 +68,7 @@ from daskel_app.engine.skel2laban.supports import (
 from daskel_app.errors import DaskelError
 from daskel_app.notation.parts import part
 from daskel_app.notation.score import MAX_TEMPO_BPM, MIN_TEMPO_BPM, Movement, Score
-from daskel_app.notation.symbols import Direction, direction_code
+from daskel_app.notation.symbols import Direction, direction_code, is_turn, turn_degrees
 from daskel_app.skeleton.motion import Motion, PositionMotion
 
 FOLLOW = 0  # the state of a distal part that continues the segment above it
@@ -95,6 +95,12 @@ DISTAL = {
 }
 PROXIMAL = ("body", "head", "upper_arm_left", "upper_arm_right", "leg_left", "leg_right")
 TWIST_PARTS = PROXIMAL + tuple(DISTAL)
+# a twist turning at about the same speed over neighbouring keyframe intervals
+# (each at least TWIST_RUN, the slower at least TWIST_RUN_RATIO of the faster,
+# the same way) is one turn over all of them: a turn written over two beats
+# passes half its angle at the beat between
+TWIST_RUN = math.radians(5.0)
+TWIST_RUN_RATIO = 0.5
 ANTIPODE = math.radians(150.0)  # a twist about the rest line is unreliable beyond this
 
 
@@ -118,6 +124,7 @@ class _Writer:
     def __init__(self, beats: np.ndarray):
         self.beats = beats
         self.moves: dict[str, list[list]] = {}
+        self.twist_runs: list[tuple[str, int, int]] = []  # (part, first, last keyframe)
 
     def write(self, name: str, code: int, i: int, start: float | None = None) -> None:
         a = self.beats[i - 1] if start is None else start
@@ -497,6 +504,7 @@ def _notate_gestures(
             )
     for p, start in pending.items():  # moving on at the last keyframe
         w.extend(p, k - 1, start)
+    _join_twist_runs(w)
     return starting
 
 
@@ -673,7 +681,48 @@ def _notate_twists(sig: BodySignals, frames: np.ndarray, w: _Writer) -> dict[str
                 w.turn(p, d, i, w.beats[i - 1])
                 out.setdefault(p, {})[i] = d
                 written += d
+        w.twist_runs += [(p, a, b) for a, b in _runs(np.diff(total)) if steps[b] != steps[a]]
     return out
+
+
+def _runs(delta: np.ndarray) -> list[tuple[int, int]]:
+    """The runs of two or more keyframe intervals `(first keyframe, last)` over
+    which a twist turned on at about one speed (delta `(K - 1,)`: its change
+    over each interval; see TWIST_RUN)."""
+    size = np.abs(delta)
+    moving = size >= TWIST_RUN
+    same = np.sign(delta[1:]) == np.sign(delta[:-1])
+    near = np.minimum(size[1:], size[:-1]) >= TWIST_RUN_RATIO * np.maximum(size[1:], size[:-1])
+    joined = moving[1:] & moving[:-1] & same & near  # interval i + 1 goes on from i
+    out = []
+    i = 0
+    while i < delta.size:
+        j = i
+        while j < joined.size and joined[j]:
+            j += 1
+        if j > i:
+            out.append((i, j + 1))
+        i = j + 1
+    return out
+
+
+def _join_twist_runs(w: _Writer) -> None:
+    """Each run of twisting (`_Writer.twist_runs`) written as one turn over it, in
+    place of the turns written interval by interval, where the part has no other
+    symbol in it."""
+    for p, a, b in w.twist_runs:
+        t0, t1 = w.beats[a], w.beats[b]
+        inside, others = [], []
+        for m in w.moves.get(p, []):
+            if m[2] > t0 + 1e-9 and m[1] < t1 - 1e-9:
+                (
+                    inside if is_turn(m[0]) and m[1] >= t0 - 1e-9 and m[2] <= t1 + 1e-9 else others
+                ).append(m)
+        steps = sum(turn_steps_of(math.radians(turn_degrees(m[0]))) for m in inside)
+        if others or not inside or not steps:
+            continue
+        w.moves[p] = [m for m in w.moves[p] if not any(m is x for x in inside)]
+        w.turn(p, int(steps), b, t0)
 
 
 def _free_legs(sig: BodySignals, frames: np.ndarray) -> dict[str, np.ndarray]:
