@@ -126,3 +126,25 @@ def test_twist_runs_join_intervals_of_about_one_speed() -> None:
     assert _runs(d(np.array([45.0, 8.0]))) == []
     # slow and steady, 7.5° an interval for six (45° over 3 beats at 2 keys a beat)
     assert _runs(d(np.full(6, 7.5))) == [(0, 6)]
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_an_arm_raised_from_second_to_fifth_writes_no_turn(side: str) -> None:
+    # from second position (arm and forearm to the side) up to fifth (the arm
+    # place high, the forearm curving in over the head) the upper arm turns
+    # about its line as the elbow starts to bend, so that it bends toward the
+    # head: the hinge's turn, no twist of the arm's own (no turn in the score).
+    # It was read as a 1/4 turn one way and back while the elbow was bent
+    # under 20° and its plane unreadable
+    out, inward = (17, 4) if side == "left" else (13, 8)
+    moves = [
+        Movement(f"upper_arm_{side}", out, 0.0, 2.0),
+        Movement(f"lower_arm_{side}", out, 0.0, 2.0),
+        Movement(f"upper_arm_{side}", 1, 2.0, 4.0),
+        Movement(f"lower_arm_{side}", inward, 2.0, 4.0),
+    ]
+    motion = api.score_to_motion(Score("second to fifth", 60, 4, moves), fps=30)
+    for bpm in (60.0, 120.0):
+        notated = api.motion_to_score(motion, bpm=bpm)
+        turns = [m for m in notated.movements if m.code > 27 and "arm" in m.part]
+        assert turns == [], bpm

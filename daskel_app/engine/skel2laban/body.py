@@ -28,6 +28,7 @@ LIMBS = {
     "lower_leg_right": "leg_right",
 }
 GESTURE_LINES = tuple(name for name in PART_NAMES if not part(name).is_support)
+HINGE_BEND = np.radians(20.0)  # a limb bent less has no hinge plane to read (noise)
 
 # Kinect v2 joints behind each part's line (base, end); DESIGN.md's parts.
 KINECT_LINES = {
@@ -293,4 +294,4 @@ def _hinge_offset(
     phi = np.arctan2(
         np.sum(upper * np.cross(natural, plane), axis=1), np.sum(natural * plane, axis=1)
     )
-    return np.where(bend > np.radians(20.0), phi, 0.0)
+    return np.where(bend > HINGE_BEND, phi, 0.0)

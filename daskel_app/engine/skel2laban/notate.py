@@ -42,7 +42,7 @@ from daskel_app.engine.skel2laban.articulated import (
     independent_motion,
     twist_dragged,
 )
-from daskel_app.engine.skel2laban.body import SIDES, BodySignals, read_signals
+from daskel_app.engine.skel2laban.body import HINGE_BEND, LIMBS, SIDES, BodySignals, read_signals
 from daskel_app.engine.skel2laban.keyframes import (
     PHASE_WINDOW,
     SMOOTH_SECONDS,
@@ -100,6 +100,7 @@ TWIST_PARTS = PROXIMAL + tuple(DISTAL)
 # the same way) is one turn over all of them: a turn written over two beats
 # passes half its angle at the beat between
 TWIST_RUN = math.radians(5.0)
+STRAIGHT_BEND = math.radians(3.0)  # a limb bent less is straight (its hinge's turn: none)
 TWIST_RUN_RATIO = 0.5
 ANTIPODE = math.radians(150.0)  # a twist about the rest line is unreliable beyond this
 
@@ -673,6 +674,7 @@ def _notate_twists(sig: BodySignals, frames: np.ndarray, w: _Writer) -> dict[str
         if p in sig.hinge_twists:
             h = sig.hinge_twists[p][frames]
             total = total + np.angle(np.exp(1j * (h - h[0])))
+            total = _through_straight(total, _limb_bend(sig, p, frames), frames)
         steps = turn_steps_of(total)
         written = 0
         for i in range(1, frames.size):
@@ -682,6 +684,43 @@ def _notate_twists(sig: BodySignals, frames: np.ndarray, w: _Writer) -> dict[str
                 out.setdefault(p, {})[i] = d
                 written += d
         w.twist_runs += [(p, a, b) for a, b in _runs(np.diff(total)) if steps[b] != steps[a]]
+    return out
+
+
+def _limb_bend(sig: BodySignals, upper: str, frames: np.ndarray) -> np.ndarray:
+    """The bend `(K,)` radians at the middle joint of the limb whose upper segment
+    is `upper`, at the keyframes."""
+    lower = next(k for k, v in LIMBS.items() if v == upper)
+    return _angle(_unit(sig.lines[upper][frames]), _unit(sig.lines[lower][frames]))
+
+
+def _through_straight(total: np.ndarray, bend: np.ndarray, frames: np.ndarray) -> np.ndarray:
+    """An upper segment's twist `(K,)` (less its hinge's) at the keyframes, read
+    straight across the keyframes where its limb is bent too little for the
+    hinge's plane to be read (under HINGE_BEND) but not straight (over
+    STRAIGHT_BEND), in each run of them next to a keyframe where it bends, from
+    the keyframe before the run to the one after. The turn an upper segment
+    makes to bring its hinge across a bend beginning or ending is no twist of
+    its own: Laban2Skel turns an upper arm as its elbow starts to bend from
+    straight, and from second position up to fifth that quarter turn, made
+    while the elbow was bent under 20°, was read as a 1/4 turn there and back.
+    Runs away from any bend are left as read (a straight limb's own twist)."""
+    known = (bend >= HINGE_BEND) | (bend <= STRAIGHT_BEND)
+    if known.all():
+        return total
+    out = total.copy()
+    k = 0
+    while k < total.size:
+        if known[k]:
+            k += 1
+            continue
+        end = k
+        while end < total.size and not known[end]:
+            end += 1
+        a, b = k - 1, end  # the known keyframes either side of the run
+        if a >= 0 and b < total.size and (bend[a] >= HINGE_BEND or bend[b] >= HINGE_BEND):
+            out[k:end] = np.interp(frames[k:end], [frames[a], frames[b]], [total[a], total[b]])
+        k = end
     return out
 
 
