@@ -100,8 +100,8 @@ TWIST_PARTS = PROXIMAL + tuple(DISTAL)
 # the same way) is one turn over all of them: a turn written over two beats
 # passes half its angle at the beat between
 TWIST_RUN = math.radians(5.0)
-STRAIGHT_BEND = math.radians(3.0)  # a limb bent less is straight (its hinge's turn: none)
 TWIST_RUN_RATIO = 0.5
+STRAIGHT_BEND = math.radians(3.0)  # a limb bent less is straight (its hinge's turn: none)
 ANTIPODE = math.radians(150.0)  # a twist about the rest line is unreliable beyond this
 
 
