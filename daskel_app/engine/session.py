@@ -225,9 +225,9 @@ class LiveSession:
         keys = direction.key_beats() + arc_midpoints(direction) + twist.key_beats()
         new_keys = np.sort(np.array(keys, dtype=float))
         old_keys = self._part_keys.get(name)
-        self._part_keys[name] = new_keys
         if self._all_keys is not None and old_keys is not None:
             self._all_keys = _swap_sorted(self._all_keys, old_keys, new_keys)
+        self._part_keys[name] = new_keys
         return old
 
     def _key_beats(self) -> np.ndarray:
@@ -531,7 +531,9 @@ def _swap_sorted(table: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndar
     it."""
     rank = np.arange(old.size) - np.searchsorted(old, old, side="left")  # among repeats
     at = np.searchsorted(table, old, side="left") + rank
-    if at.size and (at[-1] >= table.size or np.any(table[at] != old)):
+    if at.size and (
+        np.any(at >= table.size) or np.any(table[np.minimum(at, table.size - 1)] != old)
+    ):
         raise ValueError("the values to take out are not all in the table")
     kept = np.delete(table, at)
     return np.insert(kept, np.searchsorted(kept, new), new)

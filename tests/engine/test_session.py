@@ -347,6 +347,9 @@ def test_keys_swapped_in_and_out_are_what_sorting_gives(rest, old, new):
 def test_keys_not_in_the_table_are_refused():
     with pytest.raises(ValueError):
         _swap_sorted(np.array([0.0, 1.0]), np.array([0.5]), np.array([2.0]))
+    # more repeats than the table holds, the last of them past its end
+    with pytest.raises(ValueError):
+        _swap_sorted(np.array([0.0, 5.0]), np.array([1.0, 1.0, 1.0, 5.0]), np.array([2.0]))
 
 
 @given(table=_BEATS, values=_BEATS)

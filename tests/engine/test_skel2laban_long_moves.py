@@ -148,3 +148,42 @@ def test_an_arm_raised_from_second_to_fifth_writes_no_turn(side: str) -> None:
         notated = api.motion_to_score(motion, bpm=bpm)
         turns = [m for m in notated.movements if m.code > 27 and "arm" in m.part]
         assert turns == [], bpm
+
+
+def test_twist_runs_do_not_chain_a_turn_that_speeds_up() -> None:
+    # each interval about as fast as the one before, but 70° is no speed of 6°
+    runs = _runs(np.radians(np.array([6.0, 10, 16, 26, 42, 70])))
+    assert (0, 6) not in runs
+    assert all(b - a == 2 for a, b in runs)
+
+
+@pytest.mark.parametrize("flex", [0.0, 12.0])
+def test_a_relaxed_elbow_keeps_the_upper_arms_own_turns(flex: float) -> None:
+    # an upper arm to the side turns 1/4 and back (beats 2-4, 5-7), then the
+    # forearm bends forward (8-9); from beat 1.5 the elbow is held bent by
+    # `flex` degrees (a relaxed arm in a capture, under the 20° from which its
+    # hinge is read): its turns are its own, not a hinge coming across a bend
+    moves = [
+        Movement("upper_arm_right", 13, 0.0, 1.0),
+        Movement("lower_arm_right", 13, 0.0, 1.0),
+        Movement("upper_arm_right", 32, 2.0, 2.0),
+        Movement("upper_arm_right", 42, 5.0, 2.0),
+        Movement("lower_arm_right", 11, 8.0, 1.0),
+    ]
+    motion = api.score_to_motion(Score("relaxed", 60, 4, moves), fps=30)
+    skeleton = motion.skeleton
+    forearm, hand = skeleton.names.index("RightForeArm"), skeleton.names.index("RightHand")
+    bone = skeleton.offsets[hand] / np.linalg.norm(skeleton.offsets[hand])
+    axis = np.cross(bone, [0.0, 0.0, 1.0])
+    axis /= np.linalg.norm(axis)
+    seconds = np.arange(motion.frame_count) / 30.0
+    angle = np.clip((seconds - 1.0) / 0.5, 0.0, 1.0) * np.radians(flex)
+    bent = Rotation.from_quat(motion.rotations[:, forearm]) * Rotation.from_rotvec(
+        axis[None] * angle[:, None]
+    )
+    motion.rotations[:, forearm] = bent.as_quat()
+    notated = api.motion_to_score(motion, bpm=60.0)
+    turns = [
+        (m.code, m.start, m.duration) for m in notated.for_part("upper_arm_right") if m.code > 27
+    ]
+    assert turns == [(32, 2.0, 2.0), (42, 5.0, 2.0)]

@@ -102,6 +102,9 @@ TWIST_PARTS = PROXIMAL + tuple(DISTAL)
 TWIST_RUN = math.radians(5.0)
 TWIST_RUN_RATIO = 0.5
 STRAIGHT_BEND = math.radians(3.0)  # a limb bent less is straight (its hinge's turn: none)
+BENDING = math.radians(
+    1.0
+)  # the least change of bend from keyframe to keyframe of a bend beginning
 ANTIPODE = math.radians(150.0)  # a twist about the rest line is unreliable beyond this
 
 
@@ -696,30 +699,34 @@ def _limb_bend(sig: BodySignals, upper: str, frames: np.ndarray) -> np.ndarray:
 
 def _through_straight(total: np.ndarray, bend: np.ndarray, frames: np.ndarray) -> np.ndarray:
     """An upper segment's twist `(K,)` (less its hinge's) at the keyframes, read
-    straight across the keyframes where its limb is bent too little for the
-    hinge's plane to be read (under HINGE_BEND) but not straight (over
-    STRAIGHT_BEND), in each run of them next to a keyframe where it bends, from
-    the keyframe before the run to the one after. The turn an upper segment
-    makes to bring its hinge across a bend beginning or ending is no twist of
-    its own: Laban2Skel turns an upper arm as its elbow starts to bend from
-    straight, and from second position up to fifth that quarter turn, made
-    while the elbow was bent under 20°, was read as a 1/4 turn there and back.
-    Runs away from any bend are left as read (a straight limb's own twist)."""
-    known = (bend >= HINGE_BEND) | (bend <= STRAIGHT_BEND)
-    if known.all():
-        return total
-    out = total.copy()
+    straight across the keyframes where its limb's bend is beginning or ending:
+    each run of keyframes bent too little for the hinge's plane to be read
+    (between STRAIGHT_BEND and HINGE_BEND) between a straight keyframe and a
+    bent one (HINGE_BEND or more), the bend growing at every keyframe from the
+    straight one to the bent one (or shrinking, the other way), is read from
+    the keyframe before it to the one after. The turn that brings a hinge
+    across a bend beginning is no twist of the segment's own: Laban2Skel turns
+    an upper arm as its elbow starts to bend from straight, and from second
+    position up to fifth that quarter turn, made while the elbow was bent
+    under 20°, was read as a 1/4 turn there and back. Elsewhere the twist is
+    as read: a limb held a little bent (a relaxed elbow) keeps its own turns."""
+    straight, bent = bend <= STRAIGHT_BEND, bend >= HINGE_BEND
+    out = total
     k = 0
     while k < total.size:
-        if known[k]:
+        if straight[k] or bent[k]:
             k += 1
             continue
         end = k
-        while end < total.size and not known[end]:
+        while end < total.size and not (straight[end] or bent[end]):
             end += 1
-        a, b = k - 1, end  # the known keyframes either side of the run
-        if a >= 0 and b < total.size and (bend[a] >= HINGE_BEND or bend[b] >= HINGE_BEND):
-            out[k:end] = np.interp(frames[k:end], [frames[a], frames[b]], [total[a], total[b]])
+        a, b = k - 1, end  # the keyframes either side of the run
+        if a >= 0 and b < total.size and (straight[a] and bent[b] or bent[a] and straight[b]):
+            step = np.diff(bend[a : b + 1])
+            if np.all(step > BENDING) if straight[a] else np.all(step < -BENDING):
+                if out is total:
+                    out = total.copy()
+                out[k:end] = np.interp(frames[k:end], [frames[a], frames[b]], [total[a], total[b]])
         k = end
     return out
 
@@ -727,21 +734,25 @@ def _through_straight(total: np.ndarray, bend: np.ndarray, frames: np.ndarray) -
 def _runs(delta: np.ndarray) -> list[tuple[int, int]]:
     """The runs of two or more keyframe intervals `(first keyframe, last)` over
     which a twist turned on at about one speed (delta `(K - 1,)`: its change
-    over each interval; see TWIST_RUN)."""
+    over each interval; see TWIST_RUN): the same way, each at least TWIST_RUN,
+    the slowest at least TWIST_RUN_RATIO of the fastest (a turn speeding up
+    interval by interval is no one movement)."""
     size = np.abs(delta)
-    moving = size >= TWIST_RUN
-    same = np.sign(delta[1:]) == np.sign(delta[:-1])
-    near = np.minimum(size[1:], size[:-1]) >= TWIST_RUN_RATIO * np.maximum(size[1:], size[:-1])
-    joined = moving[1:] & moving[:-1] & same & near  # interval i + 1 goes on from i
+    way = np.where(size >= TWIST_RUN, np.sign(delta), 0.0)
     out = []
     i = 0
     while i < delta.size:
-        j = i
-        while j < joined.size and joined[j]:
-            j += 1
-        if j > i:
-            out.append((i, j + 1))
-        i = j + 1
+        j = i + 1
+        if way[i]:
+            lo = hi = size[i]
+            while j < delta.size and way[j] == way[i]:
+                lo, hi = min(lo, size[j]), max(hi, size[j])
+                if lo < TWIST_RUN_RATIO * hi:
+                    break
+                j += 1
+        if j - i >= 2:
+            out.append((i, j))
+        i = j
     return out
 
 
