@@ -16,6 +16,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from daskel_app import api
+from daskel_app.engine.skel2laban.keyframes import beat_frames
 from daskel_app.engine.skel2laban.notate import _join_twist_runs, _passing, _runs, _Writer
 from daskel_app.notation.score import Movement, Score
 
@@ -187,3 +188,20 @@ def test_a_relaxed_elbow_keeps_the_upper_arms_own_turns(flex: float) -> None:
         (m.code, m.start, m.duration) for m in notated.for_part("upper_arm_right") if m.code > 27
     ]
     assert turns == [(32, 2.0, 2.0), (42, 5.0, 2.0)]
+
+
+@pytest.mark.parametrize(
+    ("corner", "first"), [(10.0, 10.0), (10.45, 10.0), (10.55, 10.0), (14.0, 14.0)]
+)
+def test_with_no_energy_the_beats_fall_where_the_paths_turn(corner: float, first: float) -> None:
+    # a path turning every 30 frames (60 bpm at 30 fps) from frame `corner`,
+    # and no joint moving (the energy is 0 everywhere): the beats are the
+    # paths' own, or, halfway between two frames, the earlier one (a tie went
+    # to the frame before)
+    frames = np.arange(240, dtype=float)
+    phase = (frames - corner) / 30.0
+    path = np.abs(((phase % 2.0) + 2.0) % 2.0 - 1.0)[:, None]  # a triangle wave
+    keys = beat_frames(path, np.zeros(frames.size), 30.0, 60.0)
+    assert keys[0] == 0.0
+    assert keys[1] == pytest.approx(first)
+    assert np.allclose(np.diff(keys[1:]), 30.0)

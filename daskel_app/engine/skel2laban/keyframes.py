@@ -14,6 +14,8 @@ Times are in frames unless said; the energy is `(frames,)`, dimensionless.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg import solve_banded
 from scipy.ndimage import gaussian_filter1d
@@ -100,11 +102,12 @@ def beat_frames(
         if score > best_score + 1e-9:
             best, best_score = phase, score
     else:
-        if max(scores) - min(scores) <= 1e-9 and abs(found % 1.0 - 0.5) > PHASE_HALF:
+        if max(scores) - min(scores) <= 1e-9:
             # the same energy at every candidate (no joint moves: a part turning
-            # about its own line): the paths' frame stands, unless they put
-            # the phase about halfway between two (then the first, as before)
-            best = coarse % period
+            # about its own line): the paths' frame stands, or where they put
+            # the phase about halfway between two frames, the earlier of them
+            halfway = abs(found % 1.0 - 0.5) <= PHASE_HALF
+            best = (math.floor(found) if halfway else coarse) % period
     keys = np.arange(best, n - 1 + 1e-9, period)
     if best >= max(lead, 0.5):
         keys = np.concatenate([[0.0], keys])
