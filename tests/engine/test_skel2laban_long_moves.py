@@ -196,8 +196,8 @@ def test_a_relaxed_elbow_keeps_the_upper_arms_own_turns(flex: float) -> None:
 def test_with_no_energy_the_beats_fall_where_the_paths_turn(corner: float, first: float) -> None:
     # a path turning every 30 frames (60 bpm at 30 fps) from frame `corner`,
     # and no joint moving (the energy is 0 everywhere): the beats are the
-    # paths' own, or, halfway between two frames, the earlier one (a tie went
-    # to the frame before)
+    # paths' own, or, about halfway between two frames, the earlier one (the
+    # tie went to the frame before the paths' rounded one: 9 for 10 and 10.45)
     frames = np.arange(240, dtype=float)
     phase = (frames - corner) / 30.0
     path = np.abs(((phase % 2.0) + 2.0) % 2.0 - 1.0)[:, None]  # a triangle wave
