@@ -73,6 +73,25 @@ def test_round_trip_gives_back_every_code_of_every_unit_case():
     assert sum(want == got for _, want, got in cells) == len(cells)
 
 
+@pytest.mark.parametrize(
+    ("name", "upper"),
+    [
+        ("lower_leg_left", "leg_left"),
+        ("lower_leg_right", "leg_right"),
+        ("lower_arm_left", "upper_arm_left"),
+        ("lower_arm_right", "upper_arm_right"),
+    ],
+)
+def test_a_lower_parts_unit_case_writes_no_turn_of_the_part_above(name, upper):
+    # the score turns neither the thigh nor the upper arm: what Laban2Skel
+    # turns them by for the hinge (up to half a turn and past it, for codes
+    # the knee or elbow cannot reach from a hanging upper segment) is no turn
+    # (the thighs wrote a whole turn there and back three times each)
+    _, exported = unit_motion(name)
+    notated = motion_to_score(exported, bpm=60)
+    assert [m for m in notated.for_part(upper) if m.code > 27] == []
+
+
 def noisy(motion, degrees: float, seed: int = 0):
     """The motion with every joint rotation turned by a random rotation whose angle
     has an RMS of `degrees` (Gaussian rotation vector, σ = degrees/√3 per axis)."""

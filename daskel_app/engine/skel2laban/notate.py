@@ -675,9 +675,9 @@ def _notate_twists(sig: BodySignals, frames: np.ndarray, w: _Writer) -> dict[str
             continue
         total = tw[frames] - tw[frames[0]]
         if p in sig.hinge_twists:
-            h = sig.hinge_twists[p][frames]
-            total = total + np.angle(np.exp(1j * (h - h[0])))
-            total = _through_straight(total, _limb_bend(sig, p, frames), frames)
+            bend = _limb_bend(sig, p, frames)
+            total = _with_hinge(total, sig.hinge_twists[p][frames], bend >= HINGE_BEND)
+            total = _through_straight(total, bend, frames)
         steps = turn_steps_of(total)
         written = 0
         for i in range(1, frames.size):
@@ -688,6 +688,28 @@ def _notate_twists(sig: BodySignals, frames: np.ndarray, w: _Writer) -> dict[str
                 written += d
         w.twist_runs += [(p, a, b) for a, b in _runs(np.diff(total)) if steps[b] != steps[a]]
     return out
+
+
+def _with_hinge(twist: np.ndarray, hinge: np.ndarray, bent: np.ndarray) -> np.ndarray:
+    """An upper segment's twist `(K,)` since the first keyframe (unwrapped) less
+    the turn its hinge asks for, `hinge` `(K,)` radians in (−π, π] (0 where the
+    limb is not bent, `bent` `(K,)`), at the keyframes. The hinge's turn is
+    unwrapped along each run of bent keyframes; where a bend begins or ends it
+    is taken the way round (whole turns added) that leaves the twist nearest
+    the keyframe before. Laban2Skel turns a thigh round with the hinge as a
+    lower leg's codes go round a hanging thigh (past a whole turn), and
+    straightens it at 0 or a whole turn: whole turns were written there and
+    back, on thighs and upper arms the score never turned."""
+    out = hinge.astype(float).copy()
+    for i in range(1, out.size):
+        if bent[i] and bent[i - 1]:
+            out[i] = out[i - 1] + np.angle(np.exp(1j * (hinge[i] - hinge[i - 1])))
+        elif not (bent[i] or bent[i - 1]):
+            out[i] = out[i - 1]  # straight: the whole turns taken off so far stay off
+        else:
+            want = twist[i - 1] + out[i - 1] - twist[i]
+            out[i] = hinge[i] + 2.0 * np.pi * np.round((want - hinge[i]) / (2.0 * np.pi))
+    return twist + (out - out[0])
 
 
 def _limb_bend(sig: BodySignals, upper: str, frames: np.ndarray) -> np.ndarray:
