@@ -676,7 +676,7 @@ def _notate_twists(sig: BodySignals, frames: np.ndarray, w: _Writer) -> dict[str
         total = tw[frames] - tw[frames[0]]
         if p in sig.hinge_twists:
             bend = _limb_bend(sig, p, frames)
-            total = _with_hinge(total, sig.hinge_twists[p][frames], bend >= HINGE_BEND)
+            total = _with_hinge(total, sig.hinge_twists[p][frames], bend > HINGE_BEND)
             total = _through_straight(total, bend, frames)
         steps = turn_steps_of(total)
         written = 0
@@ -724,15 +724,15 @@ def _through_straight(total: np.ndarray, bend: np.ndarray, frames: np.ndarray) -
     straight across the keyframes where its limb's bend is beginning or ending:
     each run of keyframes bent too little for the hinge's plane to be read
     (between STRAIGHT_BEND and HINGE_BEND) between a straight keyframe and a
-    bent one (HINGE_BEND or more), the bend growing at every keyframe from the
-    straight one to the bent one (or shrinking, the other way), is read from
-    the keyframe before it to the one after. The turn that brings a hinge
+    bent one (over HINGE_BEND, where the hinge is read), the bend growing at
+    every keyframe from the straight one to the bent one (or shrinking, the
+    other way), is read from the keyframe before it to the one after. The turn that brings a hinge
     across a bend beginning is no twist of the segment's own: Laban2Skel turns
     an upper arm as its elbow starts to bend from straight, and from second
     position up to fifth that quarter turn, made while the elbow was bent
     under 20°, was read as a 1/4 turn there and back. Elsewhere the twist is
     as read: a limb held a little bent (a relaxed elbow) keeps its own turns."""
-    straight, bent = bend <= STRAIGHT_BEND, bend >= HINGE_BEND
+    straight, bent = bend <= STRAIGHT_BEND, bend > HINGE_BEND
     out = total
     k = 0
     while k < total.size:
