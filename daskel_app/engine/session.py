@@ -470,17 +470,11 @@ class LiveSession:
         rig, directions, twists = self.rig, self._directions, self._twists
         joints = sorted(j for g in groups for j in group_joints(rig, g))
 
-        def lookup(table: np.ndarray, beats: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            if table.size == 0:
-                return np.zeros(beats.size, int), np.zeros(beats.size, bool)
-            idx = np.clip(np.searchsorted(table, beats), 0, table.size - 1)
-            return idx, table[idx] == beats
-
         def solve(beats: np.ndarray) -> np.ndarray:
             out = np.empty((beats.size, *old.rotations.shape[1:]))
-            at, done = lookup(ready, beats)
+            at, done = _find_sorted(ready, beats)
             out[done] = ready_rows[at[done]]
-            idx, known = lookup(old.beats, beats)
+            idx, known = _find_sorted(old.beats, beats)
             known &= ~done
             fresh = ~(done | known)
             if np.any(fresh):
@@ -516,12 +510,18 @@ class LiveSession:
         return max(first - 1, 0), min(last + 1, self._beats.size - 1)
 
 
+def _find_sorted(table: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where each of `values` is in the sorted array `table` (an index, valid
+    where found), and whether it is there."""
+    if table.size == 0:
+        return np.zeros(values.shape, dtype=int), np.zeros(values.shape, dtype=bool)
+    idx = np.clip(np.searchsorted(table, values), 0, table.size - 1)
+    return idx, table[idx] == values
+
+
 def _in_sorted(table: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Whether each of `values` is in the sorted array `table` (as np.isin)."""
-    if table.size == 0:
-        return np.zeros(values.shape, dtype=bool)
-    idx = np.clip(np.searchsorted(table, values), 0, table.size - 1)
-    return table[idx] == values
+    return _find_sorted(table, values)[1]
 
 
 def _swap_sorted(table: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
