@@ -92,7 +92,7 @@ def start_crashing_editor(data: Path, *specs: str) -> tuple[subprocess.Popen, di
     env = dict(os.environ, XDG_DATA_HOME=str(data))
     log = open(data.parent / f"child-{time.monotonic_ns()}.log", "w")  # noqa: SIM115
     p = subprocess.Popen(
-        [sys.executable, __file__, *specs],
+        [sys.executable, "-X", "faulthandler", __file__, *specs],  # a crash prints its stack
         cwd=ROOT,
         env=env,
         stdout=subprocess.PIPE,
@@ -109,7 +109,10 @@ def start_crashing_editor(data: Path, *specs: str) -> tuple[subprocess.Popen, di
             break
     kill(p)
     log.close()
-    raise AssertionError(f"the editor did not autosave: {Path(log.name).read_text()[-3000:]}")
+    raise AssertionError(
+        f"the editor did not autosave (exit status {p.returncode}): "
+        f"{Path(log.name).read_text()[-3000:]}"
+    )
 
 
 def kill(p: subprocess.Popen) -> None:
