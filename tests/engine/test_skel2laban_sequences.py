@@ -80,11 +80,11 @@ def test_every_uncrossed_two_step_sequence_at_one_level_comes_back_exactly(level
     assert wrong_ones(uncrossed_pairs(LEVELS[level])) == {}
 
 
-# Laban2Skel's: a middle step crossing behind after a high step dips the pelvis
-# 4 cm below standing at 0.8 of its beat (0.957 m at frame 54) and rises back
-# by the beat; the beats fall at the dip's bottom, where the leg is shortened
-# by just the 5 % of a low step (docs/skel2laban.md, "Sequences of steps")
-BETWEEN_MIDDLE_AND_HIGH_LOST = {("middle", "high"): {}, ("high", "middle"): {(5, 14): [5, 23]}}
+# none lost: a middle step crossing behind after a high step ([5, 14]) read
+# low while the standing legs kept 1 % of their length (its pelvis dipped 4 cm
+# below standing, the leg shortened by the 5 % of a low step); with 0.5 % (the
+# foot roll's REACH) it comes back middle (docs/skel2laban.md, "Sequences of steps")
+BETWEEN_MIDDLE_AND_HIGH_LOST = {("middle", "high"): {}, ("high", "middle"): {}}
 
 
 @pytest.mark.parametrize(("first", "second"), list(BETWEEN_MIDDLE_AND_HIGH_LOST))

@@ -19,7 +19,10 @@ from daskel_app.skeleton.motion import Skeleton
 
 SIDES = ("left", "right")
 STANCE_SPREAD = 0.035  # metres an ankle may sit outside its hip joint when standing
-STANDING_REACH = 0.99
+# The fraction of its length a standing leg reaches to: knees 11.5° from
+# straight, never locked (the foot roll's REACH; at 0.997 a turn's edit re-poses
+# more frames and Skel2Laban reads some head turns and steps an eighth late).
+STANDING_REACH = 0.995
 # How far the upper segment of a limb may turn about its own line from its rest
 # twist (the rest pose swung onto the segment's direction), radians. Normal
 # active ranges: the shoulder turns out 90° (AAOS) and in 70-90° (more with
