@@ -1,4 +1,4 @@
-"""Laban2Skel: the feet turn at a dancer's speed, never by a jump between frames."""
+"""Laban2Skel: the feet and knees turn at a dancer's speed, never by a jump between frames."""
 
 import math
 from functools import cache
@@ -111,3 +111,52 @@ def test_the_feet_do_not_depend_on_the_frame_rate():
         a = Rotation.from_quat(slow.ik_quat[s][:, 2])
         b = Rotation.from_quat(fast.ik_quat[s][:, 2])
         assert math.degrees((a.inv() * b).magnitude().max()) < 1e-6
+
+
+# About the fastest a knee turns: a football kick's extension, some 2,000 °/s
+# (a sprinter's swing: 1,000-1,500 °/s)
+MOST_KNEE_DEGREES_PER_SECOND = 2000.0
+
+
+def knee_bends(motion) -> dict[str, np.ndarray]:
+    """Degrees each knee is bent from straight, per frame."""
+    positions = motion.world_positions()
+    out = {}
+    for side in SIDES:
+        leg = Rig(motion.skeleton).legs[side]
+        hip, knee, ankle = (positions[:, j] for j in (leg.root, leg.middle, leg.end))
+        u, v = hip - knee, ankle - knee
+        cos = (u * v).sum(-1) / np.linalg.norm(u, axis=-1) / np.linalg.norm(v, axis=-1)
+        out[side] = 180.0 - np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    return out
+
+
+@pytest.mark.parametrize("name", STEPPING)
+def test_no_knee_turns_faster_than_a_kick(name):
+    # at 240 fps, between the frames the editor and a 30 or 60 fps export show:
+    # a trailing foot lifting off out of reach left with its leg straight and
+    # bent it at once when its swing came within reach (the cha-cha's right
+    # knee, beat 2.5: 26° in a 120th of a second, 3,200 °/s), and a leg kept in
+    # reach by the foot roll straightened and bent again at 60 Hz (11.5°)
+    fps = 240.0
+    _, motion = danced(name, fps)
+    most = MOST_KNEE_DEGREES_PER_SECOND / fps
+    for side, bend in knee_bends(motion).items():
+        steps = np.abs(np.diff(bend))
+        f = int(np.argmax(steps))
+        assert steps[f] <= most, f"{name} {side} knee turns {steps[f]:.1f}° at frame {f + 1}"
+
+
+def test_a_leg_the_roll_keeps_in_reach_stays_at_its_reach_between_frames_of_30_fps():
+    # the two-step walk's trailing right leg, beats 0.85-1: the pelvis moves
+    # away and the foot rolls onto its ball to keep the leg at REACH of its
+    # length, the knee bent 2 acos(REACH) = 11.46°; the roll was found on a
+    # 60 Hz grid and dipped between its points, so at 240 fps the knee went
+    # 4.6, 7.4, 9.6, 11.5, 0, 4.8, ...
+    from daskel_app.engine.laban2skel.footsteps import REACH
+
+    score, motion = danced("two-step-walk", 240.0)
+    beats = frame_beats(score, 240.0)
+    held = (beats >= 0.85) & (beats <= 1.0)
+    bend = knee_bends(motion)["right"][held]
+    assert np.abs(bend - 2.0 * math.degrees(math.acos(REACH))).max() < 0.5

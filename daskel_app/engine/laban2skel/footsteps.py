@@ -1639,8 +1639,12 @@ def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> S
         r0, r1 = seg["releve0"][idx], seg["releve1"][idx]
         releve[s] = r0 + (r1 - r0) * e
         swing, air = kind == _SWING, kind == _AIR
-        ground[s] += np.where(swing, np.sin(np.pi * f), 0.0)[:, None] * seg["bow"][idx]
-        lift[s] = np.where(swing, seg["lift"][idx] * np.sin(np.pi * f), 0.0)
+        # the lift and the bow: sin², which leaves and meets the floor with no
+        # speed (sin lifted the ankle at π·lift/time at once, 1.5 m/s in a
+        # quick step, and bent a trailing knee in a frame)
+        arc = np.sin(np.pi * f) ** 2
+        ground[s] += np.where(swing, arc, 0.0)[:, None] * seg["bow"][idx]
+        lift[s] = np.where(swing, seg["lift"][idx] * arc, 0.0)
         lift[s] = np.where(air, rise + 0.1 * np.sin(np.pi * f), lift[s])
         planted[s] = np.where(swing, (f <= 0.0) | (f >= 1.0), np.where(air, f >= 1.0, True))
         toe_up[s] = _heel_strike(seg, idx, beats, plan.seconds_per_beat)

@@ -25,9 +25,11 @@ from daskel_app.engine.laban2skel.footsteps import (
     FOOT_PITCH_SPEED,
     HEEL_STRIKE,
     REACH,
+    SWING_KIND,
     FootstepPlan,
     SupportSamples,
     bearing,
+    foot_arrays,
     plan_footsteps,
     sample_plan,
 )
@@ -652,9 +654,14 @@ def support_legs(
     # grid times around them (_foot_rolls), each in one call
     beats = np.asarray(beats, dtype=float)
     n = beats.size
+    # the beats at which the swings under way at `beats` began, solved with them
+    # (their ankles are where those swings start from: _reach_at_lift_off)
+    swings = {s: _swings_under_way(plan, s, beats) for s in SIDES}
+    lift_offs = np.unique(np.concatenate([w[2] for w in swings.values()]))
+    beats = np.concatenate([beats, lift_offs])
     grid = _roll_grid(rig, beats * score.seconds_per_beat)
     both = np.concatenate([beats, grid / score.seconds_per_beat])
-    samples, at_grid = _split_samples(sample_plan(plan, both), n)
+    samples, at_grid = _split_samples(sample_plan(plan, both), beats.size)
     root = samples.pelvis.copy()
     hips = yaw(samples.facing)
     hips_world = hips.as_matrix()
@@ -667,18 +674,9 @@ def support_legs(
     for s in SIDES:
         w, began = (np.empty(both.size) for _ in range(2))
         w[order], began[order] = leg_gesture_runs(score, s, both[order])
-        runs[s] = (w[:n], began[:n])
-        grid_weights[s] = w[n:]
+        runs[s] = (w[: beats.size], began[: beats.size])
+        grid_weights[s] = w[beats.size :]
     weights = {s: runs[s][0] for s in SIDES}
-    twisted = {}
-    for s in SIDES:
-        w = weights[s]
-        if not np.any((w > 0.0) & (w < 1.0)):
-            twisted[s] = np.zeros((beats.size, 2))
-            continue
-        names = (f"leg_{s}", f"lower_leg_{s}")
-        pair = tuple(build_twist_track(score, n) if twists is None else twists[n] for n in names)
-        twisted[s] = leg_twists(pair, beats, *runs[s])
     # a foot is down (and must stay in reach) while its leg is not lifted into a gesture
     down = {s: samples.planted[s] & (weights[s] <= 0.0) for s in SIDES}
     rolls = _foot_rolls(score, rig, beats, samples, grid, at_grid, grid_weights)
@@ -689,7 +687,7 @@ def support_legs(
         ankles[s], feet[s], toes[s] = ankle, foot, toe
     # keep the feet that bear weight in reach: lower the pelvis where a leg would
     # still overstretch, as much as the foot bears (a foot the weight has left is
-    # lifted off the floor instead: the leg reaches toward it, straight)
+    # lifted off the floor instead: the leg reaches toward it, stretched to `limit`)
     for s in SIDES:
         hip = root + apply(hips_world, hip_offsets[s])
         d = ankles[s] - hip
@@ -698,6 +696,37 @@ def support_legs(
         too_far = norm(d) > limit
         drop = np.where(too_far & down[s], (hip[:, 1] - ankles[s][:, 1]) - need, 0.0)
         root[:, 1] -= np.maximum(drop, 0.0) * bearing(plan, s, beats)
+    for s in SIDES:
+        hip = root[n:] + apply(hips_world[n:], hip_offsets[s])
+        rows, f, lift_off = swings[s]
+        start = np.searchsorted(lift_offs, lift_off)
+        ankles[s][:n][rows] += _reach_at_lift_off(hip[start], ankles[s][n:][start], limit, f)
+    # a foot out of its hip's reach (dragged, or swinging there) hangs at the
+    # end of a leg stretched to `limit`, not straight: a knee that straightens
+    # fully bends again with an infinite speed (the knee angle goes with the
+    # square root of the stretch left), so it jumped 0 -> 11 deg in a frame
+    for s in SIDES:
+        hip = root + apply(hips_world, hip_offsets[s])
+        d = ankles[s] - hip
+        far = norm(d) > limit
+        ankles[s][far] = hip[far] + normalize(d[far]) * limit
+    # the lift-offs' rows go: the rest is at `beats` alone
+    beats, root, hips_world = beats[:n], root[:n], hips_world[:n]
+    hips = yaw(samples.facing[:n])
+    weights = {s: w[:n] for s, w in weights.items()}
+    runs = {s: (w[:n], b[:n]) for s, (w, b) in runs.items()}
+    for s in SIDES:
+        ankles[s], feet[s] = ankles[s][:n], feet[s][:n]
+        toes[s] = None if toes[s] is None else toes[s][:n]
+    twisted = {}
+    for s in SIDES:
+        w = weights[s]
+        if not np.any((w > 0.0) & (w < 1.0)):
+            twisted[s] = np.zeros((beats.size, 2))
+            continue
+        names = (f"leg_{s}", f"lower_leg_{s}")
+        pair = tuple(build_twist_track(score, n) if twists is None else twists[n] for n in names)
+        twisted[s] = leg_twists(pair, beats, *runs[s])
     legs = [rig.legs[s] for s in SIDES]
     need = {s: weights[s] < 1.0 for s in SIDES}  # the leg is (partly) on the floor
     counts = [int(need[s].sum()) for s in SIDES]
@@ -743,10 +772,43 @@ def support_legs(
             ik_quat[s][need[s]] = quats[start : start + c]
             start += c
     toe_quats = {s: None if toes[s] is None else toes[s].as_quat() for s in SIDES}
-    facing = np.array(samples.facing, dtype=float)
+    facing = np.array(samples.facing[:n], dtype=float)
     return LegPoses(
         root, hips.as_quat(), hips_world, weights, ik, ik_quat, toe_quats, facing, twisted
     )
+
+
+def _swings_under_way(
+    plan: FootstepPlan, side: str, beats: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where `beats` `(n,)` fall inside a swing of the foot on `side`: those
+    beats' indices `(m,)`, how far through their swings they are `(m,)` (0–1),
+    and the beats at which those swings lift off `(m,)`."""
+    seg = foot_arrays(plan, side)
+    idx = np.clip(np.searchsorted(seg["t0"], beats, side="right") - 1, 0, seg["t0"].size - 1)
+    t0, t1 = seg["t0"][idx], seg["t1"][idx]
+    rows = np.flatnonzero((seg["kind"][idx] == SWING_KIND) & (beats > t0) & (beats < t1))
+    f = (beats[rows] - t0[rows]) / (t1[rows] - t0[rows])
+    return rows, f, t0[rows]
+
+
+def _reach_at_lift_off(
+    hip: np.ndarray, ankle: np.ndarray, limit: float, f: np.ndarray
+) -> np.ndarray:
+    """What moves a swinging ankle's target `(m, 3)` at `f` `(m,)` of its swing
+    off the plan's path: a foot that lifts off out of its hip's reach hangs,
+    at the lift-off, at the end of its leg stretched to `limit` metres (short
+    of its planted place), and its swing starts from there, easing onto the plan's path
+    (smoothstep) as the plan's path eases away from the planted place. Without
+    it the path began at the planted place, out of reach: the leg stayed
+    straight until the path came within reach and then bent at once (the
+    cha-cha's quick steps: knees 0 → 45° in a frame at 30 fps). hip, ankle:
+    `(m, 3)` the hip joint and the ankle's target at each swing's lift-off."""
+    d = ankle - hip
+    far = np.maximum(norm(d) - limit, 0.0)
+    offset = -normalize(d) * far[:, None]
+    e = f * f * (3.0 - 2.0 * f)
+    return (1.0 - e)[:, None] * offset
 
 
 def finish_legs(rig: Rig, legs: LegPoses, local: np.ndarray) -> None:
@@ -1048,13 +1110,16 @@ def _foot_rolls(
         extra -= np.minimum(at.toe_up[s], HEEL_STRIKE)
         if not np.any(extra != 0.0):
             continue
-        # the dilation: at a beat after grid point i (and before i + 1), the
-        # cones of the points up to i, and of those from i + 1 on
+        # the dilation at the grid points: the cones of the points up to each
+        # one, and of those from it on; between grid points, the straight line
+        # between theirs (no steeper than the cones). The cones themselves
+        # dipped there (a V of FOOT_PITCH_SPEED · ROLL_GRID_SECONDS / 2, 3°,
+        # under a roll that rises slowly): at frame rates off the grid (120
+        # fps) a trailing leg overstretched between grid points and its knee
+        # jumped 0 ↔ 11.5° at 60 Hz
         ahead = np.maximum.accumulate(extra + rate * grid) - rate * grid
         behind = (np.maximum.accumulate((extra - rate * grid)[::-1]) + rate * grid[::-1])[::-1]
-        i = np.clip(np.searchsorted(grid, t, side="right") - 1, 0, grid.size - 1)
-        j = np.minimum(i + 1, grid.size - 1)
-        turned = np.maximum(ahead[i] - rate * (t - grid[i]), behind[j] - rate * (grid[j] - t))
+        turned = np.interp(t, grid, np.maximum(ahead, behind))
         up, length, angle0 = shapes[s]
         turned = np.minimum(pitch(s, out[s][0]) + turned, 0.5 * math.pi - angle0)
         heel = length * np.sin(np.maximum(turned, 0.0) + angle0) - up
