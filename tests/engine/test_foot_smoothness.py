@@ -160,3 +160,50 @@ def test_a_leg_the_roll_keeps_in_reach_stays_at_its_reach_between_frames_of_30_f
     held = (beats >= 0.85) & (beats <= 1.0)
     bend = knee_bends(motion)["right"][held]
     assert np.abs(bend - 2.0 * math.degrees(math.acos(REACH))).max() < 0.5
+    # and the foot stays where it is planted: the leg overstretched between
+    # the grid points moved the ball 0.5-4 mm a frame at 60 Hz
+    toe = motion.world_positions()[held, Rig(motion.skeleton).legs["right"].toe]
+    assert np.linalg.norm(np.diff(toe, axis=0), axis=-1).max() < 0.3e-3
+
+
+def test_a_swinging_foot_leaves_and_meets_the_floor_with_no_speed():
+    # the swing's lift rose as sin(π f): the ankle left the floor at π·lift over
+    # the swing's time at once (1.5 m/s in the cha-cha's quick steps) and hit
+    # it as fast; a foot eases off and onto the floor, so over the first and
+    # last 2 % of each swing the lift is under 1 % of its height (sin²)
+    from daskel_app.engine.laban2skel.footsteps import SWING_KIND, foot_arrays, sample_plan
+
+    score = load_score(SCORES / "cha-cha.daskel.json")
+    plan = plan_footsteps(score, Rig(default_skeleton()))
+    checked = 0
+    for side in SIDES:
+        seg = foot_arrays(plan, side)
+        for t0, t1, kind, lift in zip(seg["t0"], seg["t1"], seg["kind"], seg["lift"], strict=True):
+            if kind != SWING_KIND or lift <= 0.0:
+                continue
+            f = np.array([0.02, 0.5, 0.98])
+            got = sample_plan(plan, t0 + f * (t1 - t0), pelvis=False).lift[side]
+            assert got[1] == pytest.approx(lift)
+            assert got[0] < 0.01 * lift and got[2] < 0.01 * lift
+            checked += 1
+    assert checked >= 8  # the cha-cha's ten steps, less those in place
+
+
+def test_a_captured_dancer_with_legs_of_different_lengths_never_locks_a_knee():
+    # a captured skeleton's legs differ by some millimetres: each leg stretches
+    # to REACH of its own length (with the mean of the two, a leg 2 % shorter
+    # than the other reached its full length and locked straight)
+    from daskel_app.engine.laban2skel.footsteps import REACH
+    from daskel_app.skeleton.motion import Skeleton
+
+    rest = default_skeleton()
+    offsets = rest.offsets.copy()
+    for name in ("LeftLeg", "LeftFoot"):  # the left thigh and shin, 2 % longer
+        offsets[rest.names.index(name)] *= 1.02
+    dancer = Skeleton(rest.names, rest.parents, offsets, rest.channels, rest.end_sites, rest.unit)
+    straightest = 2.0 * math.degrees(math.acos(REACH))
+    for name in ("cha-cha", "two-step-walk"):
+        score = load_score(SCORES / f"{name}.daskel.json")
+        motion = score_to_motion(score, fps=120.0, skeleton=dancer)
+        for side, bend in knee_bends(motion).items():
+            assert bend.min() > straightest - 0.5, f"{name} {side} knee at {bend.min():.1f}°"

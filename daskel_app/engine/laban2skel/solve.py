@@ -663,11 +663,10 @@ def support_legs(
     both = np.concatenate([beats, grid / score.seconds_per_beat])
     samples, at_grid = _split_samples(sample_plan(plan, both), beats.size)
     root = samples.pelvis.copy()
-    hips = yaw(samples.facing)
-    hips_world = hips.as_matrix()
+    hips_world = yaw(samples.facing).as_matrix()
     rest = rig.rest
     hip_offsets = {s: rest[rig.legs[s].root] - rest[rig.hips] for s in SIDES}
-    limit = REACH * rig.leg_length
+    limits = {s: _reach(rig, s) for s in SIDES}
     ankles, feet, toes = {}, {}, {}
     order = np.argsort(both, kind="stable")  # in order, each gesture's beats are a slice
     runs, grid_weights = {}, {}
@@ -687,11 +686,12 @@ def support_legs(
         ankles[s], feet[s], toes[s] = ankle, foot, toe
     # keep the feet that bear weight in reach: lower the pelvis where a leg would
     # still overstretch, as much as the foot bears (a foot the weight has left is
-    # lifted off the floor instead: the leg reaches toward it, stretched to `limit`)
+    # lifted off the floor instead: the leg reaches toward it, stretched to its limit)
     for s in SIDES:
         hip = root + apply(hips_world, hip_offsets[s])
         d = ankles[s] - hip
         horizontal = np.hypot(d[:, 0], d[:, 2])
+        limit = limits[s]
         need = np.sqrt(np.clip(limit * limit - horizontal**2, 0.0, None))
         too_far = norm(d) > limit
         drop = np.where(too_far & down[s], (hip[:, 1] - ankles[s][:, 1]) - need, 0.0)
@@ -700,16 +700,17 @@ def support_legs(
         hip = root[n:] + apply(hips_world[n:], hip_offsets[s])
         rows, f, lift_off = swings[s]
         start = np.searchsorted(lift_offs, lift_off)
-        ankles[s][:n][rows] += _reach_at_lift_off(hip[start], ankles[s][n:][start], limit, f)
+        ankles[s][:n][rows] += _reach_at_lift_off(hip[start], ankles[s][n:][start], limits[s], f)
     # a foot out of its hip's reach (dragged, or swinging there) hangs at the
-    # end of a leg stretched to `limit`, not straight: a knee that straightens
-    # fully bends again with an infinite speed (the knee angle goes with the
-    # square root of the stretch left), so it jumped 0 -> 11 deg in a frame
+    # end of a leg stretched to its limit (REACH of its length), not straight:
+    # a knee that straightens fully bends again with an infinite speed (the
+    # knee angle goes with the square root of the stretch left): it jumped
+    # 0 -> 11 deg in a frame
     for s in SIDES:
         hip = root + apply(hips_world, hip_offsets[s])
         d = ankles[s] - hip
-        far = norm(d) > limit
-        ankles[s][far] = hip[far] + normalize(d[far]) * limit
+        far = norm(d) > limits[s]
+        ankles[s][far] = hip[far] + normalize(d[far]) * limits[s]
     # the lift-offs' rows go: the rest is at `beats` alone
     beats, root, hips_world = beats[:n], root[:n], hips_world[:n]
     hips = yaw(samples.facing[:n])
@@ -725,7 +726,7 @@ def support_legs(
             twisted[s] = np.zeros((beats.size, 2))
             continue
         names = (f"leg_{s}", f"lower_leg_{s}")
-        pair = tuple(build_twist_track(score, n) if twists is None else twists[n] for n in names)
+        pair = tuple(build_twist_track(score, p) if twists is None else twists[p] for p in names)
         twisted[s] = leg_twists(pair, beats, *runs[s])
     legs = [rig.legs[s] for s in SIDES]
     need = {s: weights[s] < 1.0 for s in SIDES}  # the leg is (partly) on the floor
@@ -776,6 +777,13 @@ def support_legs(
     return LegPoses(
         root, hips.as_quat(), hips_world, weights, ik, ik_quat, toe_quats, facing, twisted
     )
+
+
+def _reach(rig: Rig, side: str) -> float:
+    """The most, metres, the leg on `side` stretches from its hip to its ankle:
+    REACH of its own length (the two legs of a captured skeleton differ)."""
+    leg = rig.legs[side]
+    return REACH * (leg.upper_length + leg.lower_length)
 
 
 def _swings_under_way(
@@ -998,7 +1006,7 @@ def _rolled_heels(
     reach and no further than where the ankle comes closest to the hip."""
     heel = samples.releve[s].copy()
     hip = root + apply(hips_world, rig.rest[rig.legs[s].root] - rig.rest[rig.hips])
-    limit = REACH * rig.leg_length
+    limit = _reach(rig, s)
     ankle, _, _ = _foot_pose(rig, s, samples.ground[s], samples.yaw[s], heel, toes=False)
     far = down & (norm(ankle - hip) > limit)
     if np.any(far):
