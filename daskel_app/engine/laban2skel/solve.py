@@ -1089,11 +1089,11 @@ def _foot_rolls(
 
     The foot's pitch beyond the relevé (up: the roll needed; down: the toes
     raised) is found at times on a fixed grid of ROLL_GRID_SECONDS around
-    `beats`, and the pitch at each beat is the highest of the cones of slope
-    FOOT_PITCH_SPEED on those (a morphological dilation): never less than the
-    roll needed at a grid time, and as a function of time no faster than
-    FOOT_PITCH_SPEED. It depends on the beat alone, not on which other frames
-    are asked for, nor on the frame rate.
+    `beats`: at those times the highest of the cones of slope FOOT_PITCH_SPEED
+    on them (a morphological dilation), and between them the straight line
+    between theirs: never less than the roll needed at a grid time, and as a
+    function of time no faster than FOOT_PITCH_SPEED. It depends on the beat
+    alone, not on which other frames are asked for, nor on the frame rate.
 
     grid: those times `(m,)` seconds (`_roll_grid` of the beats' seconds), `at`
     the plan sampled there and `grid_weights` the legs' gesture weights there
