@@ -696,18 +696,17 @@ def support_legs(
         too_far = norm(d) > limit
         drop = np.where(too_far & down[s], (hip[:, 1] - ankles[s][:, 1]) - need, 0.0)
         root[:, 1] -= np.maximum(drop, 0.0) * bearing(plan, s, beats)
-    for s in SIDES:
-        hip = root[n:] + apply(hips_world[n:], hip_offsets[s])
-        rows, f, lift_off = swings[s]
-        start = np.searchsorted(lift_offs, lift_off)
-        ankles[s][:n][rows] += _reach_at_lift_off(hip[start], ankles[s][n:][start], limits[s], f)
-    # a foot out of its hip's reach (dragged, or swinging there) hangs at the
-    # end of a leg stretched to its limit (REACH of its length), not straight:
-    # a knee that straightens fully bends again with an infinite speed (the
-    # knee angle goes with the square root of the stretch left): it jumped
-    # 0 -> 11 deg in a frame
+    # a swing starts where its foot hung at the lift-off (_reach_at_lift_off),
+    # and a foot out of its hip's reach (dragged, or swinging there) hangs at
+    # the end of a leg stretched to its limit (REACH of its length), not
+    # straight: a knee that straightens fully bends again with an infinite
+    # speed (the knee angle goes with the square root of the stretch left): it
+    # jumped 0 -> 11 deg in a frame
     for s in SIDES:
         hip = root + apply(hips_world, hip_offsets[s])
+        rows, f, lift_off = swings[s]
+        start = n + np.searchsorted(lift_offs, lift_off)
+        ankles[s][:n][rows] += _reach_at_lift_off(hip[start], ankles[s][start], limits[s], f)
         d = ankles[s] - hip
         far = norm(d) > limits[s]
         ankles[s][far] = hip[far] + normalize(d[far]) * limits[s]
