@@ -26,6 +26,8 @@ from daskel_app.engine.laban2skel.footsteps import (
 from daskel_app.engine.laban2skel.rig import SIDES, Rig
 from daskel_app.engine.laban2skel.solve import score_to_motion
 from daskel_app.engine.session import LiveSession
+from daskel_app.notation.score import Movement
+from daskel_app.notation.symbols import turn_code
 from tests.engine.test_session import assert_same_motion
 from tests.engine.test_skel2laban_jumps import (
     BOTH,
@@ -212,6 +214,79 @@ def test_a_foot_that_bears_the_weight_does_not_slide(name, bpm):
     assert checked >= len(gaps(score))  # every landing's foot was measured
 
 
+# Runs and leaps: off one foot, onto the other. A run has no double support
+# (that is what makes it a run and not a walk): the foot that took off stays
+# in the air through the other foot's support and swings through, passing the
+# supporting foot, to land in front of it at its own next landing.
+RUNS = {
+    ("leaps forward", 60): score_of("leaps forward", 60),
+    ("leaps forward", 120): score_of("leaps forward", 120),
+    ("leaps", 120): score_of("leaps", 120),
+    # a quicker run: half-beat supports, quarter-beat flights at 160 bpm
+    ("run", 160): jumps([LEFT, RIGHT] * 4, [10] + [11] * 7, 160, support=0.5, gap=0.25),
+}
+
+
+@cache
+def run_danced(key):
+    score = RUNS[key]
+    return score, score_to_motion(score, fps=FPS)
+
+
+def leaped(score) -> list[tuple[float, float, str, str]]:
+    """(start, end, landing foot, the other foot) of every support on one foot
+    landed from a flight that took off from the other foot alone."""
+    out = []
+    ones = sorted(
+        (m.start, m.end, m.part.rsplit("_", 1)[1]) for m in score if m.part.startswith("support_")
+    )
+    for (_, b0, s0), (a, b, s) in zip(ones, ones[1:], strict=False):
+        if s != s0 and a > b0 + 1e-9:
+            out.append((a, b, s, s0))
+    return out
+
+
+@pytest.mark.parametrize("key", RUNS)
+def test_a_run_has_no_double_support(key):
+    # through every support landed from a leap that takes off again, the foot
+    # that took off is off the floor (its lowest joint 2 cm or more above where
+    # it stands at rest); in the last, it comes down as the dancer stops
+    score, motion = run_danced(key)
+    assert len(leaped(score)) >= 3
+    for a, b, _, other in leaped(score)[:-1]:
+        frames = inside(score, motion, a, b)
+        h = clearance(motion, other)[frames]
+        assert h.min() > 0.02, (a, other, h.min())
+
+
+@pytest.mark.parametrize("key", [k for k in RUNS if k[0] != "leaps"])
+def test_a_running_foot_swings_through_past_the_supporting_foot(key):
+    # travelling forward, the free foot is behind the supporting foot as that
+    # foot lands and in front of it as it takes off, and it never goes back
+    score, motion = run_danced(key)
+    p = motion.world_positions()
+    spb = score.seconds_per_beat
+    ankle = {s: motion.joint_names.index(j) for s, (j, _) in FOOT_JOINTS.items()}
+    for a, b, s, other in leaped(score)[1:-1]:  # the landings forward, and on
+        fa, fb = round(a * spb * FPS), round(b * spb * FPS)
+        support_z = p[fa, ankle[s], 2]
+        assert p[fa, ankle[other], 2] < support_z - 0.1
+        assert p[fb, ankle[other], 2] > support_z + 0.1
+        assert np.all(np.diff(p[fa : fb + 1, ankle[other], 2]) > -1e-3)
+
+
+@pytest.mark.parametrize("key", RUNS)
+def test_a_run_ends_on_both_feet_side_by_side(key):
+    # the last free foot closes beside the last support as the run stops
+    score, motion = run_danced(key)
+    p = motion.world_positions()[-1]
+    left, right = (p[motion.joint_names.index(j)] for j, _ in FOOT_JOINTS.values())
+    for side in SIDES:
+        assert clearance(motion, side)[-1] <= 0.005
+    assert abs(left[2] - right[2]) < 0.01  # side by side: neither ahead
+    assert 0.1 < left[0] - right[0] < 0.4  # the left foot to the dancer's left
+
+
 @pytest.mark.parametrize("name", IN_PLACE)
 def test_jumps_in_place_stay_in_place(name):
     # in place, a flight goes nowhere forward or back (the pelvis sways over
@@ -253,3 +328,35 @@ def _start_earlier(score, m, by: float) -> None:
     score.move(m, start)
     moved = next(x for x in score.for_part(m.part) if abs(x.start - start) < 1e-9)
     score.change_duration(moved, end - start)
+
+
+def test_run_edits_in_a_live_session_equal_a_full_solve():
+    # a running foot's swing is planned where it lands, two supports after it
+    # took off: edits between, at and after its landing, and ones that make it
+    # come down another way (a step with no flight before it, a hop on the
+    # other foot, a turn on either foot), give what a full solve gives
+    score = jumps([LEFT, RIGHT] * 4, [10] + [11] * 7, 120)
+    session = LiveSession(score)
+
+    def nth(side: str, k: int):
+        return score.for_part(f"support_{side}")[k]
+
+    edits = [
+        lambda: score.change_code(nth("right", 1), 12),  # a landing's direction
+        lambda: score.change_code(nth("left", 2), turn_code(2)),  # a landing on a turn
+        # no flight before that turn: the left foot, in the air since beat 2.5,
+        # comes down to turn on
+        lambda: score.change_duration(nth("right", 1), 1.0),
+        # the right foot, in the air since 1.5, steps with no flight before it
+        lambda: score.change_duration(nth("left", 1), 1.0),
+        # a turn on the supporting foot while the other is in the air
+        lambda: score.add(Movement("support_right", turn_code(-1), 7.5, 0.5)),
+        # a step on the foot just landed on, with the other in the air since 5.5
+        lambda: score.add(Movement("support_left", 11, 6.5, 0.5)),
+        lambda: score.remove(nth("right", 0)),  # a hop on the left: the right comes down
+        lambda: score.change_code(nth("left", 0), 19),
+    ]
+    for edit in edits:
+        edit()
+        session.update()
+        assert_same_motion(session.motion, score_to_motion(score))

@@ -202,3 +202,16 @@ def test_a_flight_runs_from_the_first_frame_in_the_air_to_the_first_frame_down()
     right[4] = True
     feet = SimpleNamespace(near={"left": left, "right": right})
     assert flights(feet) == [(3, 4), (5, 7), (9, 10)]
+
+
+@pytest.mark.parametrize(
+    ("support", "gap", "bpm"),
+    [(0.5, 0.5, 120), (0.75, 0.25, 120), (0.5, 0.25, 160)],
+)
+def test_runs_come_back_step_for_step(support, gap, bpm):
+    # running forward, off one foot onto the other: the foot that took off stays
+    # in the air through the other's support, so even an eighth of a second in
+    # the air (the quicker two) is a flight, a gap in both columns
+    score = jumps([LEFT, RIGHT] * 4, [10] + [11] * 7, bpm, support=support, gap=gap)
+    notated = motion_to_score(score_to_motion(score, fps=FPS), bpm=bpm)
+    assert_same_supports(supports(score), supports(notated), GRID)

@@ -53,6 +53,10 @@ STEP_HIGH_FACTOR = 0.6  # on the balls of the feet
 PLIE_DEPTH = 0.12  # fraction of the leg length the pelvis lowers in plié
 RELEVE_HEIGHT = 0.07  # metres the heels rise in relevé
 SWING_LIFT = 0.06  # metres the ankle lifts mid-swing
+# metres a running foot's ankle lifts mid-way from its takeoff to its landing
+# (above the body's rise in the flights): it leaves the floor as the body does,
+# and passes the supporting foot with its knee well bent
+RUN_LIFT = 0.15
 # A step that would put a foot across the other's line (a crossing step: the left
 # foot to the right of the right one, or less than CROSS_GAP to its left) lands
 # CROSS_CLEARANCE in front of the other foot (behind, for a step with a backward
@@ -103,7 +107,8 @@ class FootSegment:
 
     p0, p1: ground points under the ankle (y = 0 plane, world metres);
     yaw0, yaw1: the foot's heading (radians about +y); releve0/1: heel raise
-    (metres) at each end; lift: the ankle's extra height mid-way (metres);
+    (metres) at each end; lift: the ankle's extra height mid-way (metres; for
+    'air', a running foot's swing: RUN_LIFT, or 0 for a foot drawn up in a jump);
     bow: for a swing, the ankle's sideways detour mid-way `(3,)` metres (a swing
     that would brush the other leg bows out around it).
     """
@@ -196,6 +201,9 @@ class _Planner:
         self.flight_from = 0.0
         self.flight_seconds = 0.0
         self.took_off_from: frozenset[str] = frozenset()
+        # feet in the air since a leap or running step took off from them: side →
+        # the beat they left the floor (their swing is planned where they land)
+        self.aloft: dict[str, float] = {}
         self.support_seconds = 0.0  # how long the last support lasted
         level = Level.MIDDLE
         for s in SIDES:
@@ -303,6 +311,8 @@ class _Planner:
         if replay is not None:
             replay.finish(j)
         last_end = self.last_end
+        for s in sorted(self.aloft):  # a run's last free foot closes as the dancer stops
+            self._come_down(s, last_end)
         end = max(self.score.length_beats, last_end or 0.0) + 1.0
         for s in SIDES:
             p = self.feet[s]
@@ -460,22 +470,25 @@ class _Planner:
         for m, s in zip(group, sides, strict=True):
             target = targets[s]
             releve = RELEVE_HEIGHT if level_of(m.code) is Level.HIGH else 0.0
-            moved = np.linalg.norm(target - self.feet[s]) > 1e-4
+            moved = np.linalg.norm(target - self.feet[s]) > 1e-4 or s in self.aloft
             sole = self.weight == frozenset([s])
             if airborne:
                 # landing from a flight: the foot arrives at the symbol's start
+                # (from where it left the floor: a running foot, two flights back)
+                lift_at, kind, lift = self._lift_off(s, self.flight_from, "air", 0.0)
                 self._foot(
                     s,
                     FootSegment(
-                        self.flight_from,
+                        lift_at,
                         a,
-                        "air",
+                        kind,
                         self.feet[s],
                         target,
                         self.foot_yaw[s],
                         self.facing,
                         self.releve[s],
                         releve,
+                        lift,
                     ),
                 )
                 self._foot(
@@ -493,27 +506,28 @@ class _Planner:
                     ),
                 )
             elif moved:
+                lift = SWING_LIFT + self._crossing_lift(s, target)
                 if sole:
                     # a step away from the only support is a small hop
                     t_contact = a + 0.5 * d
                     hop = (t_contact - a) * self.score.seconds_per_beat
                     rise = min(GRAVITY * hop * hop / 8.0, STEP_HOP_RISE)
                     self.plan.flights.append((a, t_contact, rise))
-                    lift_at = a
+                    lift_at, kind = a, "swing"
                 elif s in self.weight:
-                    lift_at = a + 0.2 * d  # first the weight shifts to the other foot
+                    lift_at, kind = a + 0.2 * d, "swing"  # first the weight shifts
                     t_contact = a + CONTACT * d
                 else:
-                    lift_at = a
+                    # (a foot still in the air since a running step swings on from there)
+                    lift_at, kind, lift = self._lift_off(s, a, "swing", lift)
                     t_contact = a + 0.5 * d
-                lift = SWING_LIFT + self._crossing_lift(s, target)
                 bow = self._swing_bow(s, target, step)
                 self._foot(
                     s,
                     FootSegment(
                         lift_at,
                         t_contact,
-                        "swing",
+                        kind,
                         self.feet[s],
                         target,
                         self.foot_yaw[s],
@@ -558,26 +572,32 @@ class _Planner:
             self.releve[s] = releve
             self.plan.steps.append(Step(s, m, target.copy(), self.facing))
         if airborne:
-            # the other foot travels with the body and comes down beside the
-            # landing foot, without weight (a hop or a leap onto one foot)
+            # the other foot: after a leap or a running step (off one foot onto
+            # the other) it stays in the air and swings through, to wherever it
+            # lands next; else it travels with the body and comes down beside the
+            # landing foot, without weight (a hop, or a jump onto one foot)
             landing = sides[0]
             for s in SIDES:
-                if s not in sides:
+                if s not in sides and self.took_off_from == frozenset([s]):
+                    self.aloft[s] = self.flight_from
+                elif s not in sides:
                     beside = targets[landing] + _yaw_apply(
                         self.facing, self.lateral[s] - self.lateral[landing]
                     )
+                    lift_at, kind, lift = self._lift_off(s, self.flight_from, "air", 0.0)
                     self._foot(
                         s,
                         FootSegment(
-                            self.flight_from,
+                            lift_at,
                             a,
-                            "air",
+                            kind,
                             self.feet[s],
                             beside,
                             self.foot_yaw[s],
                             self.facing,
                             self.releve[s],
                             0.0,
+                            lift,
                         ),
                     )
                     self.feet[s] = beside
@@ -666,28 +686,61 @@ class _Planner:
         closed = target + _yaw_apply(self.facing, self.lateral[o] - self.lateral[s])
         if np.linalg.norm(closed - self.feet[o]) < 1e-4:
             return
-        start = max(a, self.busy[o])
-        if start >= b:
+        if o not in self.aloft and self.busy[o] >= b:
             return
+        start, kind, lift = self._lift_off(o, max(a, self.busy[o]), "swing", SWING_LIFT)
         d = b - start
         self._foot(
             o,
             FootSegment(
                 start,
                 start + 0.6 * d,
-                "swing",
+                kind,
                 self.feet[o],
                 closed,
                 self.foot_yaw[o],
                 self.facing,
                 self.releve[o],
                 0.0,
-                SWING_LIFT,
+                lift,
             ),
         )
         self.feet[o] = closed
         self.foot_yaw[o] = self.facing
         self.releve[o] = 0.0
+
+    def _lift_off(self, s: str, start: float, kind: str, lift: float) -> tuple[float, str, float]:
+        """(start, kind, lift) of the next move of foot `s`: as given, or for a
+        foot in the air since a running step (`aloft`), from when it left the
+        floor, a running foot's swing ('air' with RUN_LIFT; it is no longer aloft)."""
+        if s in self.aloft:
+            return self.aloft.pop(s), "air", RUN_LIFT
+        return start, kind, lift
+
+    def _come_down(self, s: str, t: float) -> None:
+        """Foot `s`, in the air since a running step (`aloft`), comes down
+        beside the other foot at beat `t`, without weight."""
+        o = "right" if s == "left" else "left"
+        beside = self.feet[o] + _yaw_apply(self.facing, self.lateral[s] - self.lateral[o])
+        lift_at, kind, lift = self._lift_off(s, t, "air", 0.0)
+        self._foot(
+            s,
+            FootSegment(
+                lift_at,
+                t,
+                kind,
+                self.feet[s],
+                beside,
+                self.foot_yaw[s],
+                self.facing,
+                self.releve[s],
+                0.0,
+                lift,
+            ),
+        )
+        self.feet[s] = beside
+        self.foot_yaw[s] = self.facing
+        self.releve[s] = 0.0
 
     def _clear_of_other_foot(self, s: str, target: np.ndarray, step: np.ndarray) -> np.ndarray:
         """`target` for foot `s`, moved CROSS_CLEARANCE in front of the other foot
@@ -758,6 +811,8 @@ class _Planner:
         s = m.part.rsplit("_", 1)[1]
         o = "right" if s == "left" else "left"
         a, b = m.start, m.end
+        if s in self.aloft:  # a turn on the foot still in the air: it comes down first
+            self._come_down(s, a)
         delta = -math.radians(turn_degrees(m.code))
         # the foot turns on its ball: the floor point under the ankle goes round
         # it (the ball does not slide); `bow` holds that point's arm from the ball
@@ -785,19 +840,20 @@ class _Planner:
         self.facing += delta
         # the free foot travels round with the body and closes beside the pivot foot
         closed = pivot + _yaw_apply(self.facing, self.lateral[o] - self.lateral[s])
+        start, kind, lift = self._lift_off(o, a, "swing", SWING_LIFT)
         self._foot(
             o,
             FootSegment(
-                a,
+                start,
                 b,
-                "swing",
+                kind,
                 self.feet[o],
                 closed,
                 self.foot_yaw[o],
                 self.foot_yaw[o] + delta,
                 self.releve[o],
                 self.releve[o],
-                SWING_LIFT,
+                lift,
             ),
         )
         self.feet[o] = closed
@@ -831,7 +887,7 @@ def plan_footsteps(
 # The planner's state between two supports: what `_Replay` saves and restores.
 _STATE = ("centre", "feet", "foot_yaw", "releve", "facing", "weight", "busy")
 _STATE += ("flight_from", "flight_seconds", "took_off_from", "pelvis", "last_end")
-_STATE += ("support_seconds",)
+_STATE += ("support_seconds", "aloft")
 _POSITIONS = ("centre", "pelvis")  # arrays moved by a translation (and the feet)
 # the plan's lists, each only ever appended to (the last pelvis and facing keys
 # may be overwritten: saved apart)
@@ -1645,7 +1701,11 @@ def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> S
         arc = np.sin(np.pi * f) ** 2
         ground[s] += np.where(swing, arc, 0.0)[:, None] * seg["bow"][idx]
         lift[s] = np.where(swing, seg["lift"][idx] * arc, 0.0)
-        lift[s] = np.where(air, rise + 0.1 * np.sin(np.pi * f), lift[s])
+        # in the air: with the body's rise, a foot drawn up in a jump 0.1 m (sin²:
+        # from and to the body's own speed), a running foot its lift (sin: it
+        # leaves the floor, and lands, moving as the body does)
+        drawn = np.where(seg["lift"][idx] > 0.0, seg["lift"][idx] * np.sin(np.pi * f), 0.1 * arc)
+        lift[s] = np.where(air, rise + drawn, lift[s])
         planted[s] = np.where(swing, (f <= 0.0) | (f >= 1.0), np.where(air, f >= 1.0, True))
         toe_up[s] = _heel_strike(seg, idx, beats, plan.seconds_per_beat)
     return SupportSamples(at, facing, ground, yaw, releve, lift, planted, toe_up)

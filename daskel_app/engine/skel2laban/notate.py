@@ -68,7 +68,13 @@ from daskel_app.engine.skel2laban.supports import (
 from daskel_app.errors import DaskelError
 from daskel_app.notation.parts import part
 from daskel_app.notation.score import MAX_TEMPO_BPM, MIN_TEMPO_BPM, Movement, Score
-from daskel_app.notation.symbols import Direction, direction_code, is_turn, turn_degrees
+from daskel_app.notation.symbols import (
+    Direction,
+    direction_code,
+    is_turn,
+    split_direction,
+    turn_degrees,
+)
 from daskel_app.skeleton.motion import Motion, PositionMotion
 
 FOLLOW = 0  # the state of a distal part that continues the segment above it
@@ -986,6 +992,10 @@ def _flight(
         if before:
             last = max(before, key=lambda m: m[2])
             last[2] = max(last[2], takeoff)
+            if not is_turn(last[0]):
+                # it arrives at its end: at the level it takes off from (read at
+                # a keyframe, a plié still going down read middle)
+                last[0] = direction_code(split_direction(last[0])[0], int(feet.level[s][p]))
         else:
             # at the level it takes off from (a support arrives at its end)
             code = direction_code(Direction.PLACE, int(feet.level[s][p]))
