@@ -26,7 +26,7 @@ from daskel_app.engine.laban2skel.footsteps import (
 from daskel_app.engine.laban2skel.rig import SIDES, Rig
 from daskel_app.engine.laban2skel.solve import score_to_motion
 from daskel_app.engine.session import LiveSession
-from daskel_app.notation.score import Movement
+from daskel_app.notation.score import Movement, Score
 from daskel_app.notation.symbols import turn_code
 from tests.engine.test_session import assert_same_motion
 from tests.engine.test_skel2laban_jumps import (
@@ -355,6 +355,59 @@ def test_run_edits_in_a_live_session_equal_a_full_solve():
         lambda: score.add(Movement("support_left", 11, 6.5, 0.5)),
         lambda: score.remove(nth("right", 0)),  # a hop on the left: the right comes down
         lambda: score.change_code(nth("left", 0), 19),
+    ]
+    for edit in edits:
+        edit()
+        session.update()
+        assert_same_motion(session.motion, score_to_motion(score))
+
+
+def grand_jete(bpm: float) -> Score:
+    """Leaps off the left foot onto the right and back, each landing leg lifted
+    forward (leg forward middle) through the takeoff, the other leg behind
+    (backward middle) through the flight: a gesture of the landing leg holds
+    until its support."""
+    moves = [
+        Movement("support_left", 10, 0.0, 1.0),
+        Movement("leg_right", 11, 0.5, 1.0),
+        Movement("leg_left", 15, 1.0, 1.0),
+        Movement("support_right", 11, 2.0, 1.0),
+        Movement("leg_left", 11, 2.5, 1.0),
+        Movement("leg_right", 15, 3.0, 1.0),
+        Movement("support_left", 11, 4.0, 1.0),
+    ]
+    return Score("grand jeté", bpm, 4, moves)
+
+
+@pytest.mark.parametrize("bpm", [60, 90, 120])
+def test_a_leg_lifted_into_a_leap_lands_at_the_scored_landing(bpm):
+    # the landing foot's leg gesture lets go in the air: the foot is down
+    # within 2 frames of the landing beat (it came down half a beat late,
+    # the pelvis at standing height over no foot), and both legs were lifted
+    score = grand_jete(bpm)
+    motion = score_to_motion(score, fps=FPS)
+    spb = score.seconds_per_beat
+    for t0, t1, feet in gaps(score):
+        frames = inside(score, motion, t0, t1)
+        for side in feet:
+            h = clearance(motion, side)
+            assert h[frames].max() > 0.3  # the gesture lifted it
+            start = frames[len(frames) // 2]
+            down = start + int(np.argmax(h[start:] <= 0.005))
+            want = t1 * spb * FPS
+            assert abs(down - want) <= 2.0, (t1, side, down, want)
+
+
+def test_edits_that_make_or_close_a_flight_before_a_lifted_leg_equal_a_full_solve():
+    # whether a leg gesture lets go in the air or on the floor depends on the
+    # other foot's support before it: edits of that support change it
+    score = grand_jete(90)
+    session = LiveSession(score)
+    edits = [
+        lambda: score.change_duration(score.for_part("support_left")[0], 2.0),  # no flight
+        lambda: score.change_duration(score.for_part("support_left")[0], 1.5),  # a short one
+        lambda: score.move(score.for_part("support_right")[0], 2.25),  # a later landing
+        lambda: score.remove(score.for_part("leg_right")[0]),
     ]
     for edit in edits:
         edit()

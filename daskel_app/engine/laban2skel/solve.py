@@ -335,7 +335,10 @@ def leg_gesture_weight(score: Score, side: str, beats: np.ndarray) -> np.ndarray
 
     A leg gesture lifts the leg from its start (easing in over LIFT_BEATS, or
     the movement if shorter) until the next support of that leg starts, which brings it back to the
-    floor over the first 40% of that support."""
+    floor over the first 40% of that support; a support landed from a flight
+    (a gap in both support columns before it) brings it down in the air
+    instead, over as long before its start (at most the flight), so that the
+    foot is on the floor at the landing beat (a grand jeté's front leg)."""
     return leg_gesture_runs(score, side, beats, starts=False)[0]
 
 
@@ -367,6 +370,7 @@ def leg_gesture_runs(
         b = bisect.bisect_right(column, last, key=_start_of)
         gestures += column[a:b]
     gestures.sort(key=_start_of)  # stable: a leg's symbol before a lower leg's
+    both = None  # (starts, ends) of both feet's supports, by start, once needed
     for m in gestures:
         i = bisect.bisect_left(supports, m.start, key=_start_of)
         nxt = supports[i] if i < len(supports) else None
@@ -376,6 +380,16 @@ def leg_gesture_runs(
             continue  # over before these beats
         end = np.inf if nxt is None else nxt.start
         ramp = min(m.duration, end - m.start, LIFT_BEATS)
+        # the lowering: from `lower` over `span` beats
+        if nxt is not None:
+            if both is None:
+                both = _support_spans(score)
+            span = 0.4 * nxt.duration
+            gap = nxt.start - _ended_before(both, nxt.start)
+            lower = nxt.start
+            if gap > 1e-9:  # landed from a flight: down by the landing
+                span = min(span, gap)
+                lower = nxt.start - span
         # the gesture weighs from its start until its next support has brought the
         # leg down: only the beats in between (all of them, if not in order)
         if ordered:
@@ -389,14 +403,30 @@ def leg_gesture_runs(
         if nxt is None:
             off = np.zeros_like(b)
         else:
-            off = np.clip((b - nxt.start) / (0.4 * nxt.duration), 0, 1)
+            off = np.clip((b - lower) / span, 0, 1)
         mine = np.where(b >= m.start, on * (1 - off), 0.0)
         if began is not None:
             # the gesture that weighs most says when the run began (the first on a tie)
-            run = m.start if nxt is None else np.where(b >= nxt.start, nxt.start, m.start)
+            run = m.start if nxt is None else np.where(b >= lower, lower, m.start)
             began[lo:hi] = np.where(mine > w[lo:hi], run, began[lo:hi])
         np.maximum(w[lo:hi], mine, out=w[lo:hi])
     return w * w * (3 - 2 * w), began
+
+
+def _support_spans(score: Score) -> tuple[list[float], np.ndarray]:
+    """The starts of both feet's supports, sorted, and the latest end `(k,)` of
+    those up to each."""
+    spans = sorted((m.start, m.end) for s in SIDES for m in score.for_part(f"support_{s}"))
+    ends = np.maximum.accumulate([e for _, e in spans]) if spans else np.zeros(0)
+    return [a for a, _ in spans], ends
+
+
+def _ended_before(spans: tuple[list[float], np.ndarray], t: float) -> float:
+    """When the supports (of either foot) that start before beat `t` end, the
+    latest (t itself if none starts before it: no flight to speak of)."""
+    starts, ends = spans
+    i = bisect.bisect_left(starts, t - 1e-9)
+    return float(ends[i - 1]) if i else t
 
 
 def _whole_turns(angle: np.ndarray) -> np.ndarray:
