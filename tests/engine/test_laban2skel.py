@@ -669,6 +669,74 @@ def test_a_pivot_turns_on_the_ball_of_the_foot_which_stays_put():
     assert pivots >= 10
 
 
+def _segment_distance(p0, p1, q0, q1) -> np.ndarray:
+    """The least distance `(frames,)` between segments p0–p1 and q0–q1 `(frames, 3)`
+    (sampled finely along both: within a millimetre for a leg's segments)."""
+    t = np.linspace(0.0, 1.0, 41)[None, :, None]
+    a = p0[:, None] + t * (p1 - p0)[:, None]
+    b = q0[:, None] + t * (q1 - q0)[:, None]
+    return np.linalg.norm(a[:, :, None] - b[:, None], axis=-1).min(axis=(1, 2))
+
+
+@pytest.mark.parametrize("code", [32, 34, 38, 44])
+def test_a_turn_on_both_feet_keeps_both_on_the_floor_side_by_side(code):
+    # a turn symbol in both support columns: the body turns about the point
+    # between the balls of the feet, which swivel round it on the floor; both
+    # carry the weight after it, so the next step is a step. (It was a pivot on
+    # the left foot: the right foot swung round through the left leg, the
+    # shins 2 mm apart, and the next step lifted both feet off the floor)
+    score = Score(
+        tempo_bpm=100,
+        movements=[
+            Movement("support_left", 10, 0, 1),
+            Movement("support_right", 10, 0, 1),
+            Movement("support_left", code, 1, 1),
+            Movement("support_right", code, 1, 1),
+            Movement("support_left", 11, 2, 1),
+        ],
+    )
+    motion = score_to_motion(score, fps=60)
+    p = motion.world_positions()
+    n = motion.joint_names
+    beats = np.arange(motion.frame_count) / motion.fps / score.seconds_per_beat
+    turning = (beats >= 1.0) & (beats <= 2.0)
+    feet = {s: [n.index(f"{s.title()}Foot"), n.index(f"{s.title()}ToeBase")] for s in SIDES}
+    low = {s: p[:, feet[s], 1].min(axis=1) - p[0, feet[s], 1].min() for s in SIDES}
+    for s in SIDES:  # on the floor through the turn
+        assert np.abs(low[s][turning]).max() < 0.01, s
+    assert low["right"].max() < 0.01  # and the right foot through the step after it
+    ankles = np.linalg.norm(p[:, feet["left"][0]] - p[:, feet["right"][0]], axis=1)
+    assert np.ptp(ankles[turning]) < 0.01  # side by side as they stood
+    shins = _segment_distance(
+        *(p[:, n.index(j)] for j in ("LeftLeg", "LeftFoot", "RightLeg", "RightFoot"))
+    )
+    assert shins.min() > 0.12
+    forward = Rotation.from_quat(motion.rotations[:, 0]).apply([0.0, 0.0, 1.0])
+    heading = np.unwrap(np.arctan2(forward[:, 0], forward[:, 2]))
+    f = int(np.searchsorted(beats, 2.0))
+    assert math.degrees(heading[f] - heading[0]) == pytest.approx(-turn_degrees(code), abs=2.0)
+
+
+def test_a_jump_that_lands_on_a_turn_leaves_the_floor():
+    # a gap in both support columns before a turn is a flight like any other:
+    # the feet were on the floor through it while the pelvis rose 11 cm
+    score = Score(
+        tempo_bpm=100,
+        movements=[Movement("support_left", 10, 0, 1), Movement("support_left", 32, 1.5, 1)],
+    )
+    motion = score_to_motion(score, fps=60)
+    p = motion.world_positions()
+    n = motion.joint_names
+    beats = np.arange(motion.frame_count) / motion.fps / score.seconds_per_beat
+    for s in SIDES:
+        joints = [n.index(f"{s.title()}Foot"), n.index(f"{s.title()}ToeBase")]
+        low = p[:, joints, 1].min(axis=1) - p[0, joints, 1].min()
+        assert low[np.argmin(np.abs(beats - 1.25))] > 0.03, s  # mid-flight
+    joints = [n.index("LeftFoot"), n.index("LeftToeBase")]
+    low = p[:, joints, 1].min(axis=1) - p[0, joints, 1].min()
+    assert abs(low[np.argmin(np.abs(beats - 1.5))]) < 0.005  # down at the landing
+
+
 def test_a_trailing_foot_leaves_the_floor_rolled_and_comes_flat_gradually():
     # a foot rolled onto its ball at lift-off snapped flat in one frame (up to 71
     # degrees); over a swing's first part it now unrolls. Danced at 120 fps, so

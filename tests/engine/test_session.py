@@ -356,3 +356,38 @@ def test_keys_not_in_the_table_are_refused():
 def test_membership_in_a_sorted_table_is_isin(table, values):
     t, v = np.unique(np.array(table, dtype=float)), np.array(values, dtype=float)
     np.testing.assert_array_equal(_in_sorted(t, v), np.isin(v, t))
+
+
+def test_edits_of_turns_on_both_feet_equal_a_full_solve():
+    # a turn in both support columns turns about the point between the feet
+    # and leaves the weight on both: edits that make it one foot's turn, change
+    # its amount, land it from a flight or step after it re-plan from there
+    score = Score(
+        tempo_bpm=100,
+        movements=[
+            Movement("support_left", 10, 0, 1),
+            Movement("support_right", 10, 0, 1),
+            Movement("support_left", 34, 1, 1),
+            Movement("support_right", 34, 1, 1),
+            Movement("support_left", 11, 2, 1),
+            Movement("support_right", 13, 3, 1),
+        ],
+    )
+    session = LiveSession(score)
+
+    def at(side: str, beat: float) -> Movement:
+        return next(m for m in score.for_part(f"support_{side}") if m.start == beat)
+
+    edits = [
+        lambda: score.change_code(at("right", 1), 32),  # the two amounts differ
+        lambda: score.change_code(at("left", 1), 32),
+        lambda: score.remove(at("right", 1)),  # a turn on the left foot alone
+        lambda: score.add(Movement("support_right", 42, 1, 1)),  # both again, the other way
+        lambda: score.change_duration(at("left", 0), 0.5),  # the right foot still stands
+        lambda: score.change_duration(at("right", 0), 0.5),  # a flight, landed on the turn
+        lambda: score.change_code(at("left", 2), 15),
+    ]
+    for edit in edits:
+        edit()
+        session.update()
+        assert_same_motion(session.motion, score_to_motion(score))

@@ -430,7 +430,12 @@ class _Planner:
         self._facing_key(a)
         turns = [m for m in group if is_turn(m.code)]
         if turns:
-            self._pivot(turns[0])
+            if not self.weight:
+                self._land_to_turn(a, turns)
+            if len(turns) == 2:
+                self._pivot_both(turns)
+            else:
+                self._pivot(turns[0])
             return
         airborne = not self.weight
         new_centre = self.centre.copy()
@@ -806,6 +811,84 @@ class _Planner:
         rest = self.rig.rest
         ball = rest[leg.toe] if leg.toe is not None else leg.tip
         return (ball - rest[leg.end]) * np.array([1.0, 0.0, 1.0])
+
+    def _land_to_turn(self, a: float, turns: list[Movement]) -> None:
+        """Landing from a flight on a turn: the turning feet come down where they
+        are at its start (they were on the floor through the flight: the turn
+        took no notice of it), and a foot not turning stays in the air, to
+        travel round with the body (`_pivot`)."""
+        sides = [m.part.rsplit("_", 1)[1] for m in turns]
+        for s in SIDES:
+            if s not in sides:
+                self.aloft.setdefault(s, self.flight_from)
+                continue
+            lift_at, kind, lift = self._lift_off(s, self.flight_from, "air", 0.0)
+            p = self.feet[s]
+            self._foot(
+                s,
+                FootSegment(
+                    lift_at,
+                    a,
+                    kind,
+                    p,
+                    p,
+                    self.foot_yaw[s],
+                    self.foot_yaw[s],
+                    self.releve[s],
+                    self.releve[s],
+                    lift,
+                ),
+            )
+        self.plan.weight.append((a, frozenset(sides)))
+
+    def _pivot_both(self, turns: list[Movement]) -> None:
+        """A turn on both feet (a turn symbol in both support columns, the first's
+        amount): the body turns about the point between the balls of the feet,
+        and each foot swivels on the floor round it, so the feet keep their
+        places beside each other (pivoting on one foot swung the other round
+        through the standing leg, and left the weight on that one foot)."""
+        a = min(m.start for m in turns)
+        b = max(m.end for m in turns)
+        delta = -math.radians(turn_degrees(turns[0].code))
+        balls = {
+            s: self.feet[s] + _yaw_apply(self.foot_yaw[s], self._ball_offset(s)) for s in SIDES
+        }
+        centre = 0.5 * (balls["left"] + balls["right"])
+        for m in turns:
+            s = m.part.rsplit("_", 1)[1]
+            start = self.feet[s]
+            arm = start - centre  # the floor point under the ankle, from the turning point
+            end = centre + _yaw_apply(delta, arm)
+            self._foot(
+                s,
+                FootSegment(
+                    a,
+                    b,
+                    "pivot",
+                    start,
+                    end,
+                    self.foot_yaw[s],
+                    self.foot_yaw[s] + delta,
+                    self.releve[s],
+                    self.releve[s],
+                    0.0,
+                    arm,
+                ),
+            )
+            self.feet[s] = end
+            self.foot_yaw[s] += delta
+        self.facing += delta
+        self.centre = centre + _yaw_apply(delta, self.centre - centre)
+        for m in turns:
+            s = m.part.rsplit("_", 1)[1]
+            self.plan.steps.append(Step(s, m, self.feet[s].copy(), self.facing))
+        self.weight = frozenset(SIDES)
+        ground = 0.5 * (self.feet["left"] + self.feet["right"])
+        self.pelvis = np.array([ground[0], self.pelvis[1], ground[2]])
+        self.plan.weight.append((b, self.weight))
+        self.support_seconds = (b - a) * self.score.seconds_per_beat
+        self._pelvis_key(b)
+        self._facing_key(b)
 
     def _pivot(self, m: Movement) -> None:
         s = m.part.rsplit("_", 1)[1]
