@@ -660,8 +660,8 @@ def test_a_pivot_turns_on_the_ball_of_the_foot_which_stays_put():
         for side, segments in plan.feet.items():
             ball = rig.legs[side].toe
             for seg in segments:
-                if seg.kind != "pivot":
-                    continue
+                if seg.kind != "pivot" or seg.lift > 0.0:
+                    continue  # (a lifted one: the free foot travelling round the pivot)
                 sel = (beats >= seg.t0) & (beats <= seg.t1)
                 xz = p[sel][:, ball][:, [0, 2]]
                 assert np.linalg.norm(xz - xz[0], axis=-1).max() < 0.005, (name, seg.t0)
@@ -715,6 +715,37 @@ def test_a_turn_on_both_feet_keeps_both_on_the_floor_side_by_side(code):
     heading = np.unwrap(np.arctan2(forward[:, 0], forward[:, 2]))
     f = int(np.searchsorted(beats, 2.0))
     assert math.degrees(heading[f] - heading[0]) == pytest.approx(-turn_degrees(code), abs=2.0)
+
+
+@pytest.mark.parametrize("code", [34, 36, 38, 44, 48])
+def test_the_free_foot_travels_round_a_pivot_with_the_body(code):
+    # a step forward, then a turn on that foot: the free foot, left behind by
+    # the step, goes round with the body off the floor, closing in beside the
+    # pivot foot (on a straight line it stayed where it was while the body
+    # turned round it: in a whole turn the thighs came within 1 mm)
+    score = Score(
+        tempo_bpm=100,
+        movements=[
+            Movement("support_left", 11, 0, 1),
+            Movement("support_left", code, 1, 1),
+            Movement("support_right", 11, 2, 1),
+        ],
+    )
+    motion = score_to_motion(score, fps=60)
+    p = motion.world_positions()
+    n = motion.joint_names
+    beats = np.arange(motion.frame_count) / motion.fps / score.seconds_per_beat
+    turning = (beats > 1.0) & (beats < 2.0)
+    legs = [p[:, n.index(j)] for j in ("LeftUpLeg", "LeftLeg", "RightUpLeg", "RightLeg")]
+    shins = [p[:, n.index(j)] for j in ("LeftLeg", "LeftFoot", "RightLeg", "RightFoot")]
+    assert _segment_distance(*legs)[turning].min() > 0.1
+    assert _segment_distance(*shins)[turning].min() > 0.1
+    right = [n.index("RightFoot"), n.index("RightToeBase")]
+    low = p[:, right, 1].min(axis=1) - p[0, right, 1].min()
+    assert low[(beats > 1.1) & (beats < 1.9)].min() > 0.005  # off the floor, round the turn
+    f = int(np.searchsorted(beats, 2.0))
+    ankles = p[f, n.index("LeftFoot")] - p[f, n.index("RightFoot")]
+    assert abs(low[f]) < 0.005 and 0.15 < np.linalg.norm(ankles[[0, 2]]) < 0.3  # beside
 
 
 def test_a_jump_that_lands_on_a_turn_leaves_the_floor():

@@ -921,9 +921,12 @@ class _Planner:
         )
         self.feet[s] = pivot
         self.facing += delta
-        # the free foot travels round with the body and closes beside the pivot foot
+        # the free foot travels round with the body, off the floor, about the same
+        # ball, and closes beside the pivot foot (along a straight line it stayed
+        # where it was as the body turned round it: in a whole turn the legs
+        # wound through each other)
         closed = pivot + _yaw_apply(self.facing, self.lateral[o] - self.lateral[s])
-        start, kind, lift = self._lift_off(o, a, "swing", SWING_LIFT)
+        start, kind, lift = self._lift_off(o, a, "pivot", SWING_LIFT)
         self._foot(
             o,
             FootSegment(
@@ -937,6 +940,7 @@ class _Planner:
                 self.releve[o],
                 self.releve[o],
                 lift,
+                self.feet[o] - ball if kind == "pivot" else np.zeros(3),
             ),
         )
         self.feet[o] = closed
@@ -1771,25 +1775,35 @@ def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> S
         yaw[s] = seg["yaw0"][idx] + (seg["yaw1"][idx] - seg["yaw0"][idx]) * turn
         if np.any(pivot):
             # a pivot: the floor point under the ankle goes round the ball (`bow`
-            # is its arm from the ball)
+            # is its arm from the ball) as the foot turns, and where the turn does
+            # not take it to p1 (a free foot travelling round with the body and
+            # closing beside the pivot foot) the arm eases onto p1's, turning with
+            # the foot, so the foot closes in as it goes round
             arm = seg["bow"][idx][pivot]
-            turned = yaw_matrix((yaw[s] - seg["yaw0"][idx])[pivot]) @ arm[..., None]
-            ground[s][pivot] = seg["p0"][idx][pivot] - arm + turned[..., 0]
+            p0, p1 = seg["p0"][idx][pivot], seg["p1"][idx][pivot]
+            y0, y1 = seg["yaw0"][idx][pivot], seg["yaw1"][idx][pivot]
+            ball = p0 - arm
+            last = (yaw_matrix(y0 - y1) @ (p1 - ball)[..., None])[..., 0]  # p1's arm, unturned
+            reach = arm + e[pivot, None] * (last - arm)
+            turned = yaw_matrix(yaw[s][pivot] - y0) @ reach[..., None]
+            ground[s][pivot] = ball + turned[..., 0]
         r0, r1 = seg["releve0"][idx], seg["releve1"][idx]
         releve[s] = r0 + (r1 - r0) * e
         swing, air = kind == _SWING, kind == _AIR
+        # a free foot travelling round a pivot is lifted as a swing is
+        lifted = swing | (pivot & (seg["lift"][idx] > 0.0))
         # the lift and the bow: sin², which leaves and meets the floor with no
         # speed (sin lifted the ankle at π·lift/time at once, 1.5 m/s in a
         # quick step, and bent a trailing knee in a frame)
         arc = np.sin(np.pi * f) ** 2
         ground[s] += np.where(swing, arc, 0.0)[:, None] * seg["bow"][idx]
-        lift[s] = np.where(swing, seg["lift"][idx] * arc, 0.0)
+        lift[s] = np.where(lifted, seg["lift"][idx] * arc, 0.0)
         # in the air: with the body's rise, a foot drawn up in a jump 0.1 m (sin²:
         # from and to the body's own speed), a running foot its lift (sin: it
         # leaves the floor, and lands, moving as the body does)
         drawn = np.where(seg["lift"][idx] > 0.0, seg["lift"][idx] * np.sin(np.pi * f), 0.1 * arc)
         lift[s] = np.where(air, rise + drawn, lift[s])
-        planted[s] = np.where(swing, (f <= 0.0) | (f >= 1.0), np.where(air, f >= 1.0, True))
+        planted[s] = np.where(lifted, (f <= 0.0) | (f >= 1.0), np.where(air, f >= 1.0, True))
         toe_up[s] = _heel_strike(seg, idx, beats, plan.seconds_per_beat)
     return SupportSamples(at, facing, ground, yaw, releve, lift, planted, toe_up)
 
