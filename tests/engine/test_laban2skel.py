@@ -748,6 +748,31 @@ def test_the_free_foot_travels_round_a_pivot_with_the_body(code):
     assert abs(low[f]) < 0.005 and 0.15 < np.linalg.norm(ankles[[0, 2]]) < 0.3  # beside
 
 
+@pytest.mark.parametrize(
+    "moves",
+    [
+        [("support_left", 19, 0), ("leg_right", 20, 1)],  # a plié, a leg low forward
+        [("support_left", 11, 0), ("leg_right", 24, 0)],  # a step, the leg low back
+    ],
+)
+def test_a_gesturing_foot_keeps_its_heel_above_the_floor(moves):
+    # LabanDancer 3.3.5: a gesture's foot never goes through the floor. The heel
+    # (the sole under the ankle, HEEL_BACK behind it) went 3.5 cm under it: the
+    # ankle was kept 4.5 cm up while the toes flexed up, which lowers the heel.
+    # It may sink HEEL_SINK (1 cm), no more
+    from daskel_app.engine.laban2skel.solve import HEEL_BACK, HEEL_SINK
+
+    score = Score(tempo_bpm=100, movements=[Movement(p, c, float(a), 1.0) for p, c, a in moves])
+    motion = score_to_motion(score, fps=120)
+    rig = Rig(motion.skeleton)
+    positions, rotations = motion.world_transforms()
+    for s in SIDES:
+        leg = rig.legs[s]
+        heel = np.array([0.0, rig.floor - rig.rest[leg.end][1], -HEEL_BACK])
+        sole = positions[:, leg.end] + Rotation.from_quat(rotations[:, leg.end]).apply(heel)
+        assert sole[:, 1].min() > -HEEL_SINK - 1e-3, s
+
+
 def test_a_jump_that_lands_on_a_turn_leaves_the_floor():
     # a gap in both support columns before a turn is a flight like any other:
     # the feet were on the floor through it while the pelvis rose 11 cm

@@ -84,7 +84,12 @@ MAX_FRAMES = 1_000_000  # frames of one motion: 9.3 hours at 30 fps, ~4 GB to so
 MAX_ROLL = 0.12  # metres a planted heel may rise to keep the foot in reach
 HEEL_BACK = 0.04  # metres the heel's floor contact lies behind the ankle
 MAX_FLEX = math.radians(30.0)  # how far a gesturing foot flexes up to clear the floor
-MIN_ANKLE = 0.045  # metres: below this a gesturing leg bends its knee
+# metres: below this a gesturing leg bends its knee, and where its heel or toes
+# would go more than HEEL_SINK under the floor (a hanging leg, straight, whose
+# toes flex up to clear it: near straight, a knee bent to lift the ankle a
+# centimetre turns the thigh by 8°, and the symbol is not reached)
+MIN_ANKLE = 0.045
+HEEL_SINK = 0.01
 
 
 @dataclass
@@ -922,7 +927,8 @@ def finish_legs(rig: Rig, legs: LegPoses, local: np.ndarray) -> None:
 def _keep_above_floor(
     rig: Rig, side: str, root: np.ndarray, hips_world: np.ndarray, quats: np.ndarray
 ) -> np.ndarray:
-    """A gesturing leg whose ankle would go below its standing height is bent
+    """A gesturing leg whose foot would go through the floor (toes flexed up
+    as far as MAX_FLEX, heel more than HEEL_SINK under it, ankle under MIN_ANKLE) is bent
     at the knee, in the plane it already moves in, until the ankle is back up
     (LabanDancer 3.3.5: the foot never goes through the floor).
 
@@ -950,13 +956,16 @@ def _keep_above_floor(
         out[under, 2] = matrix_quat(transpose(mid_world[under]) @ flexed)
         foot_world = foot_world.copy()
         foot_world[under] = flexed
-    # then, if the ankle itself is too low, the knee bends
-    floor_height = MIN_ANKLE
+    # then, if the ankle is too low for the foot, as it now is, to clear the
+    # floor (its heel too: flexed up, it goes down), the knee bends
+    heel = np.array([0.0, rig.floor - rest[leg.end][1], -HEEL_BACK])  # ankle → heel at rest
+    depth = -np.min([apply(foot_world, v)[:, 1] for v in [*points, heel]], axis=0)
+    floor_height = np.maximum(MIN_ANKLE, depth - HEEL_SINK)
     low = ankle[:, 1] < floor_height - 1e-9
     if not np.any(low):
         return out
     target = ankle[low].copy()
-    target[:, 1] = floor_height
+    target[:, 1] = floor_height[low]
     # the knee keeps to its side of the hip–ankle line (or goes the way the
     # thigh faces: forward, or where its twist has turned it)
     line = normalize(ankle[low] - hip[low])
