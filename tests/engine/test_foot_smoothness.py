@@ -207,3 +207,28 @@ def test_a_captured_dancer_with_legs_of_different_lengths_never_locks_a_knee():
         motion = score_to_motion(score, fps=120.0, skeleton=dancer)
         for side, bend in knee_bends(motion).items():
             assert bend.min() > straightest - 0.5, f"{name} {side} knee at {bend.min():.1f}°"
+
+
+@pytest.mark.parametrize(
+    "moves",
+    [
+        # on the ball of the foot after a step, the leg lifts forward high
+        [("support_left", 11, 0, 1), ("leg_right", 2, 1, 1), ("leg_right", 19, 2, 1)],
+        # the leg lifts forward into a leap
+        [("support_left", 11, 0, 1), ("leg_right", 11, 1, 0.5), ("support_right", 11, 1.5, 1)],
+    ],
+)
+def test_the_toes_straighten_as_a_leg_lifts_off_its_ball(moves):
+    # a foot on its ball has its toes bent flat on the floor; lifting into a
+    # gesture they straighten with the gesture's weight (they turned 40-52° in
+    # a frame, 4,700-6,200 °/s at 120 fps), within a dancer's speed
+    from daskel_app.notation.score import Movement, Score
+
+    score = Score(
+        tempo_bpm=100, movements=[Movement(p, c, float(a), float(d)) for p, c, a, d in moves]
+    )
+    motion = score_to_motion(score, fps=120.0)
+    toe = Rotation.from_quat(motion.rotations[:, motion.joint_names.index("RightToeBase")])
+    turns = np.degrees((toe[:-1].inv() * toe[1:]).magnitude())
+    assert turns.max() * motion.fps <= MOST_DEGREES_PER_SECOND
+    assert np.degrees(toe.magnitude()).max() > 20.0  # the toes were bent

@@ -921,7 +921,14 @@ def finish_legs(rig: Rig, legs: LegPoses, local: np.ndarray) -> None:
             )
         local[:, joints[s]] = out[s]
         if legs.toes[s] is not None and leg.toe is not None:
-            local[:, leg.toe] = np.where(lifted[:, None], [0.0, 0.0, 0.0, 1.0], legs.toes[s])
+            # a foot on its ball has its toes bent flat on the floor: lifting into
+            # a gesture they straighten as the leg follows it (at once, they
+            # turned 39° in a frame), slerped to rest by the gesture's weight
+            toes = legs.toes[s].copy()
+            if np.any(lifted):
+                bent = Rotation.from_quat(toes[lifted]).as_rotvec()
+                toes[lifted] = Rotation.from_rotvec((1.0 - w[lifted])[:, None] * bent).as_quat()
+            local[:, leg.toe] = toes
 
 
 def _keep_above_floor(
