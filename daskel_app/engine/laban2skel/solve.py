@@ -375,7 +375,7 @@ def leg_gesture_runs(
         b = bisect.bisect_right(column, last, key=_start_of)
         gestures += column[a:b]
     gestures.sort(key=_start_of)  # stable: a leg's symbol before a lower leg's
-    both = None  # (starts, ends) of both feet's supports, by start, once needed
+    columns = None  # both feet's supports, once a gesture has a next support
     for m in gestures:
         i = bisect.bisect_left(supports, m.start, key=_start_of)
         nxt = supports[i] if i < len(supports) else None
@@ -387,10 +387,10 @@ def leg_gesture_runs(
         ramp = min(m.duration, end - m.start, LIFT_BEATS)
         # the lowering: from `lower` over `span` beats
         if nxt is not None:
-            if both is None:
-                both = _support_spans(score)
             span = 0.4 * nxt.duration
-            gap = nxt.start - _ended_before(both, nxt.start)
+            if columns is None:
+                columns = [supports] + [score.for_part(f"support_{x}") for x in SIDES if x != side]
+            gap = nxt.start - _ended_before(columns, nxt.start)
             lower = nxt.start
             if gap > 1e-9:  # landed from a flight: down by the landing
                 span = min(span, gap)
@@ -418,20 +418,17 @@ def leg_gesture_runs(
     return w * w * (3 - 2 * w), began
 
 
-def _support_spans(score: Score) -> tuple[list[float], np.ndarray]:
-    """The starts of both feet's supports, sorted, and the latest end `(k,)` of
-    those up to each."""
-    spans = sorted((m.start, m.end) for s in SIDES for m in score.for_part(f"support_{s}"))
-    ends = np.maximum.accumulate([e for _, e in spans]) if spans else np.zeros(0)
-    return [a for a, _ in spans], ends
-
-
-def _ended_before(spans: tuple[list[float], np.ndarray], t: float) -> float:
-    """When the supports (of either foot) that start before beat `t` end, the
-    latest (t itself if none starts before it: no flight to speak of)."""
-    starts, ends = spans
-    i = bisect.bisect_left(starts, t - 1e-9)
-    return float(ends[i - 1]) if i else t
+def _ended_before(columns: list[list], t: float) -> float:
+    """When the supports (of either foot, `columns` of each, sorted by start)
+    that start before beat `t` end, the latest (t itself if none starts before
+    it: no flight to speak of). A column's supports do not overlap: the last to
+    start before t ends last."""
+    out = -math.inf
+    for column in columns:
+        i = bisect.bisect_left(column, t - 1e-9, key=_start_of)
+        if i:
+            out = max(out, column[i - 1].end)
+    return t if out == -math.inf else out
 
 
 def _whole_turns(angle: np.ndarray) -> np.ndarray:
