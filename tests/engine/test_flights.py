@@ -28,6 +28,7 @@ from daskel_app.engine.laban2skel.solve import score_to_motion
 from daskel_app.engine.session import LiveSession
 from daskel_app.notation.score import Movement, Score
 from daskel_app.notation.symbols import turn_code
+from daskel_app.skeleton.dancer import default_skeleton
 from tests.engine.test_session import assert_same_motion
 from tests.engine.test_skel2laban_jumps import (
     BOTH,
@@ -413,3 +414,67 @@ def test_edits_that_make_or_close_a_flight_before_a_lifted_leg_equal_a_full_solv
         edit()
         session.update()
         assert_same_motion(session.motion, score_to_motion(score))
+
+
+# Leaps and flights into other supports: each foot's path stays one sequence in
+# time, and the free foot comes down (found by review: a turn on both feet after
+# a leap left the leaping foot in the air, its path running back in time, and
+# the foot jumped 62 cm between two frames; a leap in place kept the free foot
+# in the air through every later support).
+INTO = {
+    "a leap, then a turn on both feet": [
+        ("support_left", 10, 0, 0.5),
+        ("support_right", 11, 1, 0.5),
+        ("support_left", 34, 1.5, 1),
+        ("support_right", 34, 1.5, 1),
+        ("support_left", 11, 2.5, 1),
+    ],
+    "a leap in place, then steps on the foot landed on": [
+        ("support_right", 10, 0, 0.5),
+        ("support_left", 10, 1, 0.5),
+        ("support_left", 10, 1.5, 1),
+        ("support_left", 10, 2.5, 1),
+        ("support_left", 10, 3.5, 2.5),
+    ],
+    "a leap, then a whole turn on the foot landed on": [
+        ("support_left", 11, 0, 0.5),
+        ("support_right", 11, 1, 0.5),
+        ("support_right", 38, 1.5, 1),
+        ("support_left", 11, 2.5, 1),
+    ],
+    "a jump onto a whole turn": [
+        ("support_left", 10, 0, 1),
+        ("support_right", 10, 0, 1),
+        ("support_left", 38, 1.5, 2),
+    ],
+    "a turn on both feet, one symbol longer": [
+        ("support_left", 34, 0, 1),
+        ("support_right", 34, 0, 2),
+        ("support_left", 11, 1, 1),
+    ],
+}
+
+
+@pytest.mark.parametrize("name", INTO)
+def test_after_a_leap_each_foot_moves_on_in_time_and_comes_down(name):
+    score = Score(name, 120, 4, [Movement(p, c, a, d) for p, c, a, d in INTO[name]])
+    plan = plan_footsteps(score, Rig(default_skeleton()))
+    for side, segments in plan.feet.items():
+        for x, y in zip(segments, segments[1:], strict=False):
+            assert y.t0 >= x.t1 - 1e-9, (side, x.t0, x.t1, y.t0)
+    motion = score_to_motion(score, fps=120)
+    p = motion.world_positions()
+    # no foot jumps (a foot moves under 5 cm in 1/120 s: 6 m/s)
+    for joints in FOOT_JOINTS.values():
+        j = motion.joint_names.index(joints[0])
+        assert np.linalg.norm(np.diff(p[:, j], axis=0), axis=1).max() < 0.05
+    # both feet on the floor once the score is over
+    for side in SIDES:
+        assert clearance(motion, side)[-1] <= 0.005
+    # the legs do not pass through each other (knees 10 cm apart and more)
+    knees = [motion.joint_names.index(j) for j in ("LeftLeg", "RightLeg")]
+    assert np.linalg.norm(p[:, knees[0]] - p[:, knees[1]], axis=1).min() > 0.1
+    if name.startswith("a leap in place"):
+        # the right foot, which took off at 0.5, is down by the end of the next support
+        f = round(2.5 * score.seconds_per_beat * 120)
+        assert clearance(motion, "right")[f:].max() <= 0.005

@@ -689,7 +689,7 @@ class _Planner:
         if o in self.weight or not self.weight:
             return
         closed = target + _yaw_apply(self.facing, self.lateral[o] - self.lateral[s])
-        if np.linalg.norm(closed - self.feet[o]) < 1e-4:
+        if np.linalg.norm(closed - self.feet[o]) < 1e-4 and o not in self.aloft:
             return
         if o not in self.aloft and self.busy[o] >= b:
             return
@@ -813,15 +813,12 @@ class _Planner:
         return (ball - rest[leg.end]) * np.array([1.0, 0.0, 1.0])
 
     def _land_to_turn(self, a: float, turns: list[Movement]) -> None:
-        """Landing from a flight on a turn: the turning feet come down where they
-        are at its start (they were on the floor through the flight: the turn
-        took no notice of it), and a foot not turning stays in the air, to
-        travel round with the body (`_pivot`)."""
+        """Landing from a flight on a turn: the feet come down where they are at
+        its start (they were on the floor through the flight: the turn took no
+        notice of it), the turning ones taking the weight; a foot not turning
+        then travels round with the body (`_pivot`)."""
         sides = [m.part.rsplit("_", 1)[1] for m in turns]
         for s in SIDES:
-            if s not in sides:
-                self.aloft.setdefault(s, self.flight_from)
-                continue
             lift_at, kind, lift = self._lift_off(s, self.flight_from, "air", 0.0)
             p = self.feet[s]
             self._foot(
@@ -842,14 +839,18 @@ class _Planner:
         self.plan.weight.append((a, frozenset(sides)))
 
     def _pivot_both(self, turns: list[Movement]) -> None:
-        """A turn on both feet (a turn symbol in both support columns, the first's
-        amount): the body turns about the point between the balls of the feet,
-        and each foot swivels on the floor round it, so the feet keep their
-        places beside each other (pivoting on one foot swung the other round
-        through the standing leg, and left the weight on that one foot)."""
+        """A turn on both feet (a turn symbol in both support columns; the first's
+        amount, over the shorter of the two): the body turns about the point
+        between the balls of the feet, and each foot swivels on the floor round
+        it, so the feet keep their places beside each other (pivoting on one
+        foot swung the other round through the standing leg, and left the
+        weight on that one foot)."""
         a = min(m.start for m in turns)
-        b = max(m.end for m in turns)
+        b = min(m.end for m in turns)  # the turn is over when the first symbol is
         delta = -math.radians(turn_degrees(turns[0].code))
+        for s in SIDES:
+            if s in self.aloft:  # still in the air since a running step: down first
+                self._come_down(s, a)
         balls = {
             s: self.feet[s] + _yaw_apply(self.foot_yaw[s], self._ball_offset(s)) for s in SIDES
         }
@@ -894,8 +895,9 @@ class _Planner:
         s = m.part.rsplit("_", 1)[1]
         o = "right" if s == "left" else "left"
         a, b = m.start, m.end
-        if s in self.aloft:  # a turn on the foot still in the air: it comes down first
-            self._come_down(s, a)
+        for x in (s, o):  # a foot still in the air since a running step comes down first
+            if x in self.aloft:
+                self._come_down(x, a)
         delta = -math.radians(turn_degrees(m.code))
         # the foot turns on its ball: the floor point under the ankle goes round
         # it (the ball does not slide); `bow` holds that point's arm from the ball
@@ -926,21 +928,20 @@ class _Planner:
         # where it was as the body turned round it: in a whole turn the legs
         # wound through each other)
         closed = pivot + _yaw_apply(self.facing, self.lateral[o] - self.lateral[s])
-        start, kind, lift = self._lift_off(o, a, "pivot", SWING_LIFT)
         self._foot(
             o,
             FootSegment(
-                start,
+                a,
                 b,
-                kind,
+                "pivot",
                 self.feet[o],
                 closed,
                 self.foot_yaw[o],
                 self.foot_yaw[o] + delta,
                 self.releve[o],
                 self.releve[o],
-                lift,
-                self.feet[o] - ball if kind == "pivot" else np.zeros(3),
+                SWING_LIFT,
+                self.feet[o] - ball,
             ),
         )
         self.feet[o] = closed

@@ -85,9 +85,10 @@ MAX_ROLL = 0.12  # metres a planted heel may rise to keep the foot in reach
 HEEL_BACK = 0.04  # metres the heel's floor contact lies behind the ankle
 MAX_FLEX = math.radians(30.0)  # how far a gesturing foot flexes up to clear the floor
 # metres: below this a gesturing leg bends its knee, and where its heel or toes
-# would go more than HEEL_SINK under the floor (a hanging leg, straight, whose
-# toes flex up to clear it: near straight, a knee bent to lift the ankle a
-# centimetre turns the thigh by 8°, and the symbol is not reached)
+# would go more than HEEL_SINK under the floor, so either may sink that much (a
+# hanging leg, straight, whose toes flex up to clear it: near straight, a knee
+# bent to lift the ankle a centimetre turns the thigh by 8°, and the symbol is
+# not reached)
 MIN_ANKLE = 0.045
 HEEL_SINK = 0.01
 
