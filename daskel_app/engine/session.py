@@ -308,8 +308,11 @@ class LiveSession:
             old_plan = self._plan
             self._plan = plan_footsteps(score, self.rig, self._com_cache, self._plan_resume)
             a, b, move = _plan_difference(old_plan, self._plan)
-            # a leg gesture's weight reaches to the next support of its leg
+            # a leg gesture's weight reaches to the next support of its leg: from
+            # the gesture, to where that support (or the next one, where the
+            # edit took it away) has brought the leg down
             a = min([a, *(_open_leg_gesture(score, c) for c in changes)])
+            b = max([b, *(_leg_gesture_reach(score, c) for c in changes)])
             if a <= b:
                 fa, fb = self._frame_range(a, b)
                 frame_lo, frame_hi = min(frame_lo, fa), max(frame_hi, fb)
@@ -665,6 +668,26 @@ def _open_leg_gesture(score: Score, change: ScoreChange) -> float:
     return out
 
 
+def _leg_gesture_reach(score: Score, change: ScoreChange) -> float:
+    """For a support change with a leg gesture open before it
+    (`_open_leg_gesture`), the latest beat whose leg weight it can change:
+    where the changed support, or the next support of that leg after it, has
+    brought the leg down (solve.leg_gesture_runs); else −inf."""
+    if _open_leg_gesture(score, change) == math.inf:
+        return -math.inf
+    out = -math.inf
+    for m in (change.removed, change.added):
+        if m is None or not m.part.startswith("support_"):
+            continue
+        column = score.for_part(m.part)
+        i = bisect.bisect_right(column, m.start + 1e-9, key=_start)
+        if i == len(column):
+            return math.inf  # no support after it: the gesture holds to the end
+        for x in (m, column[i]):
+            out = max(out, x.start + 0.4 * x.duration)
+    return out
+
+
 def _start(m) -> float:
     return m.start
 
@@ -760,9 +783,12 @@ def _foot_rows(plan: FootstepPlan, side: str) -> tuple[np.ndarray, np.ndarray]:
     hit = _ROWS.get(id(seg))
     if hit is not None and hit[0] is seg:
         return hit[1]
+    # and when the foot next lifts: a heel strike rolls down over the segments
+    # after its landing, quicker where the next lift comes soon (sample_plan)
+    lifts = np.where(np.isfinite(seg["lifts"]), seg["lifts"], 1e9)
     exact = np.column_stack(
         [seg["kind"], seg["t0"], seg["t1"], seg["yaw0"], seg["yaw1"]]
-        + [seg["releve0"], seg["releve1"], seg["lift"], seg["bow"]]
+        + [seg["releve0"], seg["releve1"], seg["lift"], seg["bow"], lifts]
     )
     where = np.hstack([seg["p0"], seg["p1"]])
     if len(_ROWS) >= 8:

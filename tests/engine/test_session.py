@@ -391,3 +391,47 @@ def test_edits_of_turns_on_both_feet_equal_a_full_solve():
         edit()
         session.update()
         assert_same_motion(session.motion, score_to_motion(score))
+
+
+# (found by fuzzing: the scores after a removal, and the support removed)
+FOUND = [
+    (
+        [("leg_left", 11, 0.5, 1.0), ("leg_left", 20, 6.5, 1.0), ("leg_right", 11, 1.0, 0.5)]
+        + [("leg_right", 14, 0.0, 0.5), ("support_left", 10, 0.0, 0.5)]
+        + [("support_left", 11, 4.5, 0.5), ("support_left", 13, 5.0, 1.0)]
+        + [("support_right", 38, 0.5, 1.0), ("support_right", 38, 2.5, 1.0)]
+        + [("support_right", 42, 6.5, 1.0)],
+        ("support_left", 11, 2.5, 1.0),
+    ),
+    (
+        [("leg_right", 11, 2.5, 0.5), ("support_left", 11, 6.0, 0.5)]
+        + [("support_left", 15, 0.0, 0.5), ("support_left", 38, 2.5, 0.5)]
+        + [("support_left", 42, 0.5, 1.0), ("support_left", 42, 5.0, 0.5)]
+        + [("support_right", 1, 0.5, 1.0), ("support_right", 13, 1.5, 0.5)],
+        ("support_right", 13, 3.0, 1.0),
+    ),
+    (
+        # a heel strike rolls down quicker where the foot lifts again soon: the
+        # turn at 3.5 taken away, the foot lifts later, and the frames after the
+        # landing before it were not posed again (0.26° off)
+        [("leg_right", 2, 0.0, 0.5), ("leg_right", 2, 3.5, 0.5), ("support_left", 1, 0.0, 0.5)]
+        + [("support_left", 1, 2.0, 0.5), ("support_right", 12, 2.0, 0.5)]
+        + [("support_right", 19, 1.0, 1.0)],
+        ("support_left", 38, 3.5, 0.5),
+    ),
+]
+
+
+@pytest.mark.parametrize(("after", "removed"), FOUND)
+def test_support_removals_found_by_fuzzing_equal_a_full_solve(after, removed):
+    # the first two: a leg gesture weighs until its leg's next support has brought the leg
+    # down: taking that support away lengthens it to the support after (or to
+    # the end, if there is none), putting it back shortens it again; frames up
+    # to there were left as they were (or moved with the plan), the leg 84-100°
+    # off
+    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in [*after, removed]])
+    session = LiveSession(score)
+    for edit in (lambda: score.remove(Movement(*removed)), lambda: score.add(Movement(*removed))):
+        edit()
+        session.update()
+        assert_same_motion(session.motion, score_to_motion(score))
