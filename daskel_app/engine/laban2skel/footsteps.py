@@ -581,33 +581,11 @@ class _Planner:
             # the other) it stays in the air and swings through, to wherever it
             # lands next; else it travels with the body and comes down beside the
             # landing foot, without weight (a hop, or a jump onto one foot)
-            landing = sides[0]
             for s in SIDES:
                 if s not in sides and self.took_off_from == frozenset([s]):
                     self.aloft[s] = self.flight_from
                 elif s not in sides:
-                    beside = targets[landing] + _yaw_apply(
-                        self.facing, self.lateral[s] - self.lateral[landing]
-                    )
-                    lift_at, kind, lift = self._lift_off(s, self.flight_from, "air", 0.0)
-                    self._foot(
-                        s,
-                        FootSegment(
-                            lift_at,
-                            a,
-                            kind,
-                            self.feet[s],
-                            beside,
-                            self.foot_yaw[s],
-                            self.facing,
-                            self.releve[s],
-                            0.0,
-                            lift,
-                        ),
-                    )
-                    self.feet[s] = beside
-                    self.foot_yaw[s] = self.facing
-                    self.releve[s] = 0.0
+                    self._come_down(s, a, self.flight_from)
         if len(group) == 1 and not airborne:
             self._free_foot_follows(sides[0], targets[sides[0]], a, b)
         self.centre = new_centre
@@ -722,12 +700,13 @@ class _Planner:
             return self.aloft.pop(s), "air", RUN_LIFT
         return start, kind, lift
 
-    def _come_down(self, s: str, t: float) -> None:
-        """Foot `s`, in the air since a running step (`aloft`), comes down
-        beside the other foot at beat `t`, without weight."""
+    def _come_down(self, s: str, t: float, start: float | None = None) -> None:
+        """Foot `s` comes down beside the other foot at beat `t`, without weight,
+        through the air from when it left the floor: in a running step
+        (`aloft`), else at `start` (the flight's takeoff)."""
         o = "right" if s == "left" else "left"
         beside = self.feet[o] + _yaw_apply(self.facing, self.lateral[s] - self.lateral[o])
-        lift_at, kind, lift = self._lift_off(s, t, "air", 0.0)
+        lift_at, kind, lift = self._lift_off(s, t if start is None else start, "air", 0.0)
         self._foot(
             s,
             FootSegment(
