@@ -672,25 +672,29 @@ class _Planner:
         if o not in self.aloft and self.busy[o] >= b:
             return
         start, kind, lift = self._lift_off(o, max(a, self.busy[o]), "swing", SWING_LIFT)
-        d = b - start
+        self._free_to(o, start, start + 0.6 * (b - start), kind, closed, lift)
+
+    def _free_to(self, s: str, t0: float, t1: float, kind: str, to: np.ndarray, lift: float):
+        """Free foot `s` moves from beat t0 to t1 (`kind`, lifted by `lift`) to `to`,
+        flat, turned to the facing."""
         self._foot(
-            o,
+            s,
             FootSegment(
-                start,
-                start + 0.6 * d,
+                t0,
+                t1,
                 kind,
-                self.feet[o],
-                closed,
-                self.foot_yaw[o],
+                self.feet[s],
+                to,
+                self.foot_yaw[s],
                 self.facing,
-                self.releve[o],
+                self.releve[s],
                 0.0,
                 lift,
             ),
         )
-        self.feet[o] = closed
-        self.foot_yaw[o] = self.facing
-        self.releve[o] = 0.0
+        self.feet[s] = to
+        self.foot_yaw[s] = self.facing
+        self.releve[s] = 0.0
 
     def _lift_off(self, s: str, start: float, kind: str, lift: float) -> tuple[float, str, float]:
         """(start, kind, lift) of the next move of foot `s`: as given, or for a
@@ -707,24 +711,7 @@ class _Planner:
         o = "right" if s == "left" else "left"
         beside = self.feet[o] + _yaw_apply(self.facing, self.lateral[s] - self.lateral[o])
         lift_at, kind, lift = self._lift_off(s, t if start is None else start, "air", 0.0)
-        self._foot(
-            s,
-            FootSegment(
-                lift_at,
-                t,
-                kind,
-                self.feet[s],
-                beside,
-                self.foot_yaw[s],
-                self.facing,
-                self.releve[s],
-                0.0,
-                lift,
-            ),
-        )
-        self.feet[s] = beside
-        self.foot_yaw[s] = self.facing
-        self.releve[s] = 0.0
+        self._free_to(s, lift_at, t, kind, beside, lift)
 
     def _clear_of_other_foot(self, s: str, target: np.ndarray, step: np.ndarray) -> np.ndarray:
         """`target` for foot `s`, moved CROSS_CLEARANCE in front of the other foot
