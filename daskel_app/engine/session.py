@@ -255,7 +255,7 @@ class LiveSession:
         lo, hi = math.inf, -math.inf
         touched = sorted(set().union(*(dependent_parts(p) for p in _track_parts(changes))))
         groups = set().union(*(PART_GROUPS[name] for name in touched))
-        twist_hi = -math.inf  # the last beat a changed leg twist reaches
+        leg_hi = -math.inf  # the last beat a changed leg track reaches
         for name in touched:
             old_dir, old_twist = self._rebuild_track(name)
             new_dir, new_twist = self._directions[name], self._twists[name]
@@ -269,18 +269,25 @@ class LiveSession:
                 _track_rows(new_twist),
             )
             lo, hi = min(lo, a, c), max(hi, b, d)
-            if c <= d and name.startswith(("leg_", "lower_leg_")):
-                # a lift or lowering that began while the twist changed turns
-                # through the twist it had then (solve.leg_twists), to its end
-                twist_hi = max(twist_hi, d + _lift_reach(score, name.rsplit("_", 1)[1]))
+            if name.startswith(("leg_", "lower_leg_")):
+                reach = _lift_reach(score, name.rsplit("_", 1)[1])
+                if a <= b:
+                    # the leg's weight (solve.leg_gesture_runs) changes up to where
+                    # the next gesture has lifted it, or the support it weighs to
+                    # has brought it down
+                    leg_hi = max(leg_hi, b + reach)
+                if c <= d:
+                    # a lift or lowering that began while the twist changed turns
+                    # through the twist it had then (solve.leg_twists), to its end
+                    leg_hi = max(leg_hi, d + reach)
         if lo <= hi:
             solved = self._update_keyframes(lo, hi, groups)
         else:  # no track changed: neither did a keyframe
             solved = 0
             self._old_key_beats = self._keys.beats
         frame_lo, frame_hi = self._frames_between_keys(lo, hi)
-        if twist_hi > -math.inf:
-            frame_hi = max(frame_hi, self._frame_range(lo, twist_hi)[1])
+        if leg_hi > -math.inf:
+            frame_hi = max(frame_hi, self._frame_range(lo, leg_hi)[1])
         translated = 0
         supports = any(p.startswith("support_") for p in parts)
         legs = supports or bool(groups & {"leg_left", "leg_right"})

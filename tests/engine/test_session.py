@@ -435,3 +435,51 @@ def test_support_removals_found_by_fuzzing_equal_a_full_solve(after, removed):
         edit()
         session.update()
         assert_same_motion(session.motion, score_to_motion(score))
+
+
+def test_a_leg_gesture_added_before_another_lifts_the_leg_through_the_others_lift():
+    # (found by fuzzing) the left leg's gesture at 5 lifted it from the floor
+    # over half a beat; one added at 3.5 lifts it already, so the leg weighs
+    # all of it from 4 on: the frames of the later gesture's lift (5-5.5),
+    # past the keyframes around the changed track, change too (24° off)
+    rows = [("support_left", 10, 0.0, 1.0), ("leg_left", 14, 1.5, 1.0)]
+    rows += [("support_right", 12, 1.5, 1.0), ("leg_right", 2, 3.0, 1.0)]
+    rows += [("support_left", 13, 3.0, 1.0), ("leg_left", 11, 5.0, 1.0)]
+    rows += [("support_right", 15, 5.0, 1.0), ("support_left", 13, 6.5, 0.5)]
+    rows += [("leg_left", 20, 7.0, 0.5), ("support_right", 12, 7.0, 0.5)]
+    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in rows])
+    session = LiveSession(score)
+    added = Movement("leg_left", 14, 3.5, 0.5)
+    for edit in (lambda: score.add(added), lambda: score.remove(added)):
+        edit()
+        session.update()
+        assert_same_motion(session.motion, score_to_motion(score))
+
+
+def test_edits_that_leave_a_plan_moved_by_rounding_alone_equal_a_full_solve():
+    # (found by fuzzing) after these edits the re-planned steps are a fresh
+    # plan's to 2e-16 m; the foot roll that keeps the landing right foot in
+    # reach at beat 8 came out 0.03 mm apart from a bisection that stopped
+    # there, the leg 0.03° off
+    rows = [("leg_right", 5, 0.0, 1.0), ("support_left", 15, 0.0, 1.0)]
+    rows += [("leg_left", 14, 1.5, 1.0), ("support_right", 19, 1.5, 1.0)]
+    rows += [("leg_right", 14, 3.5, 1.0), ("support_left", 11, 3.5, 1.0)]
+    rows += [("leg_left", 13, 5.0, 0.5), ("support_right", 38, 5.0, 0.5)]
+    rows += [("support_left", 13, 6.0, 1.0), ("leg_left", 11, 8.0, 1.0)]
+    rows += [("support_right", 15, 8.0, 1.0)]
+    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in rows])
+    session = LiveSession(score)
+
+    def turn() -> Movement:
+        return next(m for m in score.for_part("support_right") if m.start == 5.0)
+
+    edits = [
+        lambda: score.add(Movement("leg_left", 5, 6.0, 1.0)),
+        lambda: score.change_duration(turn(), 1.0),
+        lambda: score.remove(Movement("support_right", 19, 1.5, 1.0)),
+        lambda: score.change_code(turn(), 15),
+    ]
+    for edit in edits:
+        edit()
+        session.update()
+        assert_same_motion(session.motion, score_to_motion(score))
