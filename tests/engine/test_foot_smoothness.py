@@ -232,3 +232,56 @@ def test_the_toes_straighten_as_a_leg_lifts_off_its_ball(moves):
     turns = np.degrees((toe[:-1].inv() * toe[1:]).magnitude())
     assert turns.max() * motion.fps <= MOST_DEGREES_PER_SECOND
     assert np.degrees(toe.magnitude()).max() > 20.0  # the toes were bent
+
+
+def _rolls_out_of_reach(seed: int, n: int = 400):
+    """Feet planted out of their hip's reach (n of them, random), each with the
+    ball roll that would bring it in (solve._BallRoll), and the reach."""
+    from daskel_app.engine.laban2skel.solve import MAX_ROLL, _BallRoll, _reach
+
+    rig = Rig(default_skeleton())
+    rng = np.random.default_rng(seed)
+    side = "left"
+    limit = _reach(rig, side)
+    hip_height = rig.rest[rig.legs[side].root][1]
+    angle = rng.uniform(-math.pi, math.pi, n)
+    # a foot 0.15-0.45 m off under a hip 0-6 cm low: some out of reach by a little
+    away = rng.uniform(0.15, 0.45, n)
+    ground = np.column_stack([away * np.sin(angle), np.zeros(n), away * np.cos(angle)])
+    hip = np.column_stack([np.zeros(n), hip_height - rng.uniform(0.0, 0.06, n), np.zeros(n)])
+    heading = rng.uniform(-math.pi, math.pi, n)
+    roll = _BallRoll(rig, side, ground, heading, hip)
+    lo = np.zeros(n)
+    far = roll.squared_distance(lo) > limit * limit
+    roll = _BallRoll(rig, side, ground[far], heading[far], hip[far])
+    lo = lo[far]
+    hi = np.maximum(np.minimum(roll.closest(), MAX_ROLL), lo)
+    return rig, side, limit, roll, lo, hi, (ground[far], heading[far], hip[far])
+
+
+def test_a_foot_out_of_reach_rolls_onto_its_ball_as_little_as_brings_it_in():
+    _, _, limit, roll, lo, hi, _ = _rolls_out_of_reach(1)
+    heel = roll.within(limit, lo, hi)
+    # a dense scan of the raise: the first at which the ankle is in reach
+    steps = np.linspace(0.0, 1.0, 20001)
+    scan = lo[:, None] + (hi - lo)[:, None] * steps
+    inside = roll.squared_distance(scan.T).T <= limit * limit  # (m, n) against (n,)
+    reached = inside.any(axis=1)
+    assert reached.sum() > 50 and (~reached).sum() > 5  # both cases are tried
+    first = scan[np.arange(scan.shape[0]), np.argmax(inside, axis=1)]
+    step = (hi - lo) / 20000
+    np.testing.assert_array_less(np.abs(heel - first)[reached], step[reached] + 1e-12)
+    # where none is in reach, the most it may roll
+    np.testing.assert_array_equal(heel[~reached], hi[~reached])
+
+
+def test_the_roll_that_brings_a_foot_in_reach_is_continuous_in_where_the_foot_is():
+    # (found by fuzzing the live session) a bisection stopped at 0.03 mm gave
+    # two answers that far apart for a pelvis 2e-16 m apart: a re-solve and a
+    # full solve then differed by 0.03° at a heel strike
+    from daskel_app.engine.laban2skel.solve import _BallRoll
+
+    rig, side, limit, roll, lo, hi, (ground, heading, hip) = _rolls_out_of_reach(2)
+    nudged = _BallRoll(rig, side, ground, heading, hip + 1e-15)
+    change = np.abs(nudged.within(limit, lo, hi) - roll.within(limit, lo, hi))
+    assert change.max() < 1e-9

@@ -1057,12 +1057,7 @@ def _rolled_heels(
         g, y = samples.ground[s][far], samples.yaw[s][far]
         roll = _BallRoll(rig, s, g, y, hip[far])
         hi = np.maximum(np.minimum(roll.closest(), MAX_ROLL), lo)
-        for _ in range(12):  # 0.12 m / 2**12: 0.03 mm
-            mid = 0.5 * (lo + hi)
-            over = roll.squared_distance(mid) > limit * limit
-            lo = np.where(over, mid, lo)
-            hi = np.where(over, hi, mid)
-        heel[far] = hi
+        heel[far] = roll.within(limit, lo, hi)
     return heel
 
 
@@ -1214,7 +1209,7 @@ class _BallRoll:
     The ankle turns on a circle about the ball: its squared distance to the hip
     is a constant plus A cos p + B sin p of the pitch p, read off scipy's
     rotations at p = 0, π/2 and π, so the distance at any heel raise costs a
-    few array operations (the foot roll's bisection asks for it a dozen times)."""
+    few array operations."""
 
     def __init__(
         self, rig: Rig, side: str, ground: np.ndarray, heading: np.ndarray, hip: np.ndarray
@@ -1234,6 +1229,27 @@ class _BallRoll:
         """The squared ankle–hip distance `(n,)` with the heel raised `heel` `(n,)` metres."""
         p = np.arcsin(np.clip((self.v[1] + heel) / self.length, -1.0, 1.0)) - self.angle0
         return self.base + 2.0 * (self.a * np.cos(p) + self.b * np.sin(p))
+
+    def within(self, limit: float, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """The least heel raise `(n,)` metres in [lo, hi] that brings the ankle
+        within `limit` metres of the hip (hi where none does; the ankle is
+        further than that at lo). On the circle the squared distance is
+        base + 2R cos(p − φ), R = hypot(A, B), φ = atan2(B, A): it comes down
+        through limit² where p − φ = arccos((limit² − base) / 2R). Found in
+        closed form, it is continuous in the inputs: a bisection stopped at
+        0.03 mm gave two answers that far apart for inputs 1e-16 m apart."""
+        a, b, angle0 = self.a, self.b, self.angle0
+        p_lo, p_hi = (
+            np.arcsin(np.clip((self.v[1] + h) / self.length, -1.0, 1.0)) - angle0 for h in (lo, hi)
+        )
+        r = np.hypot(a, b)
+        k = np.divide(limit * limit - self.base, 2.0 * r, out=np.full_like(r, 2.0), where=r > 0)
+        down = np.arctan2(b, a) + np.arccos(np.clip(k, -1.0, 1.0))
+        # the crossing downward at p_lo or after it
+        p = p_lo + np.mod(down - p_lo, 2 * math.pi)
+        reached = (np.abs(k) <= 1.0) & (p <= p_hi)
+        heel = self.length * np.sin(p + angle0) - self.v[1]
+        return np.where(reached, np.clip(heel, lo, hi), hi)
 
     def closest(self) -> np.ndarray:
         """The heel raise `(n,)` metres at which the ankle comes closest to the
