@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from daskel_app.engine.laban2skel.footsteps import (
+    SWING_KIND,
     FootstepPlan,
     foot_arrays,
     pelvis_keys,
@@ -57,6 +58,7 @@ from daskel_app.engine.laban2skel.rig import SIDES, Rig
 from daskel_app.engine.laban2skel.solve import (
     LIFT_BEATS,
     PART_GROUPS,
+    ROLL_GRID_SECONDS,
     TAIL_BEATS,
     Keyframes,
     _between,
@@ -69,6 +71,7 @@ from daskel_app.engine.laban2skel.solve import (
     leg_twists,
     legs_follow_plan_alone,
     refine_keyframes,
+    roll_reach,
     solve_gesture_poses,
     support_legs,
 )
@@ -270,7 +273,7 @@ class LiveSession:
             )
             lo, hi = min(lo, a, c), max(hi, b, d)
             if name.startswith(("leg_", "lower_leg_")):
-                reach = _lift_reach(score, name.rsplit("_", 1)[1])
+                reach = _lift_reach(score, self._plan, name.rsplit("_", 1)[1])
                 if a <= b:
                     # the leg's weight (solve.leg_gesture_runs) changes up to where
                     # the next gesture has lifted it, or the support it weighs to
@@ -299,7 +302,9 @@ class LiveSession:
                 # an upper-body edit that keeps the keyframe beats: only the moved
                 # groups' joints are interpolated again
                 joints = sorted(j for g in groups for j in group_joints(self.rig, g))
-            elif not any(np.any(leg_gesture_weight(score, s, beats) > 0) for s in SIDES):
+            elif not any(
+                np.any(leg_gesture_weight(score, s, beats, self._plan) > 0) for s in SIDES
+            ):
                 # new keyframes change every interpolated joint near them, but legs
                 # on the floor follow the footstep plan alone: all but the pelvis and
                 # the legs are interpolated again
@@ -320,8 +325,14 @@ class LiveSession:
             # edit took it away) has brought the leg down
             a = min([a, *(_open_leg_gesture(score, c) for c in changes)])
             b = max([b, *(_leg_gesture_reach(score, c) for c in changes)])
+            if b < math.inf and _gesture_starts_within(score, a, b):
+                # a leg lifts once the other foot's swing then has come down
+                # (solve._free_of_weight): where the plan changed, so may that
+                b += LIFT_BEATS
             if a <= b:
-                fa, fb = self._frame_range(a, b)
+                # the feet roll as the plan around them asks (solve.roll_reach)
+                r = (roll_reach(self.rig) + ROLL_GRID_SECONDS) / score.seconds_per_beat
+                fa, fb = self._frame_range(a - r, b + r)
                 frame_lo, frame_hi = min(frame_lo, fa), max(frame_hi, fb)
             if move is not None:
                 # what follows is the old motion moved: turned with the pelvis
@@ -348,7 +359,7 @@ class LiveSession:
             if not supports and self._fixed_legs:
                 # the plan is the same; so are the legs on the floor, unless a leg
                 # gesture's timing changed how much a leg follows its gesture
-                runs = {s: leg_gesture_runs(score, s, beats) for s in SIDES}
+                runs = {s: leg_gesture_runs(score, s, beats, self._plan) for s in SIDES}
                 if all(np.array_equal(runs[s][0], self._legs.weights[s][sel]) for s in SIDES):
                     legs = self._legs.rows(sel)
                     # only the twists a lifting leg turns through may be new (a
@@ -699,11 +710,27 @@ def _start(m) -> float:
     return m.start
 
 
-def _lift_reach(score: Score, side: str) -> float:
-    """The longest a leg on `side` takes to lift into a gesture or come down
-    from one (solve.leg_gesture_weight), beats."""
+def _lift_reach(score: Score, plan: FootstepPlan, side: str) -> float:
+    """The longest a leg on `side` takes, from its gesture's start, to lift
+    into it (once the other foot's swing then has come down:
+    solve._free_of_weight) or to come down from one (solve.leg_gesture_weight),
+    beats."""
     supports = score.for_part(f"support_{side}")
-    return max([LIFT_BEATS, *(0.4 * m.duration for m in supports)])
+    seg = foot_arrays(plan, "right" if side == "left" else "left")
+    swings = (seg["t1"] - seg["t0"])[seg["kind"] == SWING_KIND]
+    lift = LIFT_BEATS + float(swings.max(initial=0.0))
+    return max([lift, *(0.4 * m.duration for m in supports)])
+
+
+def _gesture_starts_within(score: Score, a: float, b: float) -> bool:
+    """True if a leg or lower-leg gesture of either leg starts in [a, b]."""
+    for side in SIDES:
+        for name in (f"leg_{side}", f"lower_leg_{side}"):
+            column = score.for_part(name)
+            i = bisect.bisect_left(column, a - 1e-9, key=_start)
+            if i < len(column) and column[i].start <= b + 1e-9:
+                return True
+    return False
 
 
 def _nothing() -> None:

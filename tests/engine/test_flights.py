@@ -478,3 +478,55 @@ def test_after_a_leap_each_foot_moves_on_in_time_and_comes_down(name):
         # the right foot, which took off at 0.5, is down by the end of the next support
         f = round(2.5 * score.seconds_per_beat * 120)
         assert clearance(motion, "right")[f:].max() <= 0.005
+
+
+KICKS = {
+    # a leg lifted as the other foot steps: a side kick with a side step, a
+    # front kick with a step forward, a back kick with a step back
+    "side": [("support_left", 10, 0.0, 1.0), ("leg_left", 17, 1.0, 1.0)]
+    + [("support_right", 13, 1.0, 1.0), ("support_left", 10, 2.0, 1.0)],
+    "front": [("support_left", 11, 0.0, 1.0), ("leg_left", 11, 1.0, 1.0)]
+    + [("support_right", 11, 1.0, 1.0), ("support_left", 11, 2.0, 1.0)],
+    "back": [("support_right", 15, 0.0, 1.0), ("leg_right", 15, 1.0, 1.0)]
+    + [("support_left", 15, 1.0, 1.0), ("support_right", 15, 2.0, 1.0)],
+}
+
+
+@pytest.mark.parametrize("bpm", [90, 120, 160])
+@pytest.mark.parametrize("name", sorted(KICKS))
+def test_a_leg_kicking_out_as_the_other_foot_steps_leaves_no_flight(name, bpm):
+    # the score has no gap in its support columns: one foot is on the floor at
+    # every frame. The kicking leg waits for the stepping foot to come down (it
+    # lifted at once, and both feet were 4.4 cm up: an unwritten hop)
+    score = Score(tempo_bpm=bpm, movements=[Movement(*m) for m in KICKS[name]])
+    assert not gaps(score)
+    motion = score_to_motion(score, fps=FPS)
+    lowest = np.minimum(clearance(motion, "left"), clearance(motion, "right"))
+    f = int(np.argmax(lowest))
+    assert lowest[f] < 0.01, f"both feet {lowest[f] * 100:.1f} cm up at frame {f}"
+    # and the kick still reaches its height by the end of its beat
+    gesture = next(m for m in score if m.part.startswith("leg_"))
+    side = gesture.part.rsplit("_", 1)[1]
+    end = round(gesture.end * score.seconds_per_beat * FPS)
+    assert clearance(motion, side)[end] > 0.3
+
+
+def test_the_weight_a_foot_bears_does_not_depend_on_the_beats_asked_with_it():
+    # (found by fuzzing the live session) the left foot's step back over 1.5
+    # beats ends after the right foot's step forward that starts within it: the
+    # planner's weight entries (written support by support) are out of time
+    # order, and the bearing read at a few frames differed from the bearing
+    # read at all of them, the pelvis 4-5 cm off
+    score = Score(tempo_bpm=120)
+    for m in [("support_left", 10, 0.0, 1.0), ("support_right", 10, 0.0, 1.0)]:
+        score.add(Movement(*m))
+    score.add(Movement("support_left", 15, 1.0, 1.5))
+    score.add(Movement("support_right", 11, 1.5, 0.5))
+    score.add(Movement("support_right", 10, 3.0, 1.0))
+    plan = plan_footsteps(score, Rig(default_skeleton()))
+    beats = np.arange(0.0, 4.5, 1.0 / 30)
+    for side in SIDES:
+        whole = bearing(plan, side, beats)
+        for lo in range(0, beats.size, 5):
+            part = bearing(plan, side, beats[lo : lo + 5])
+            np.testing.assert_array_equal(part, whole[lo : lo + 5], err_msg=f"{side} at {lo}")

@@ -416,15 +416,17 @@ def test_leg_chains_of_different_lengths_solved_together_are_those_solved_apart(
 
 
 def test_a_leg_gestures_weight_does_not_depend_on_the_frames_asked_with_it():
+    from daskel_app.engine.laban2skel.footsteps import plan_footsteps
     from daskel_app.engine.laban2skel.solve import frame_beats, leg_gesture_weight
 
     score, _ = bundled("unit-leg_left")
+    plan = plan_footsteps(score, Rig(default_skeleton()))
     beats = frame_beats(score, 30.0)
-    whole = leg_gesture_weight(score, "left", beats)
+    whole = leg_gesture_weight(score, "left", beats, plan)
     assert whole.max() > 0.9  # the leg does gesture
     for lo in range(0, beats.size - 10, 37):
         np.testing.assert_array_equal(
-            leg_gesture_weight(score, "left", beats[lo : lo + 10]), whole[lo : lo + 10]
+            leg_gesture_weight(score, "left", beats[lo : lo + 10], plan), whole[lo : lo + 10]
         )
 
 

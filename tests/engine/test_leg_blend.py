@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
+from daskel_app.engine.laban2skel.footsteps import plan_footsteps
 from daskel_app.engine.laban2skel.rig import Rig
 from daskel_app.engine.laban2skel.solve import (
     LIFT_BEATS,
@@ -22,6 +23,7 @@ from daskel_app.engine.laban2skel.tracks import build_twist_track
 from daskel_app.engine.session import LiveSession
 from daskel_app.notation.formats import load_score
 from daskel_app.notation.score import Movement, Score
+from daskel_app.skeleton.dancer import default_skeleton
 from tests.engine.test_session import apply
 
 SCORES = Path(__file__).parents[2] / "scores"
@@ -108,9 +110,10 @@ def test_leg_twists_depend_on_the_beat_alone():
     score.add(Movement("leg_left", 35, 3.0, 0.5))
     beats = frame_beats(score, 60.0)
     tracks = (build_twist_track(score, "leg_left"), build_twist_track(score, "lower_leg_left"))
+    plan = plan_footsteps(score, Rig(default_skeleton()))
 
     def twists(b):
-        return leg_twists(tracks, b, *leg_gesture_runs(score, "left", b))
+        return leg_twists(tracks, b, *leg_gesture_runs(score, "left", b, plan))
 
     whole = twists(beats)
     assert np.any(whole != 0.0)

@@ -134,7 +134,9 @@ def test_a_changed_turn_turns_what_follows(new_turn):
     report = session.last_report
     total = session.motion.frame_count
     assert report.translated_frames > total / 2
-    assert report.frames_posed < total / 4
+    # posed again: the turn's step and the next, and the frames whose foot roll
+    # looks at them (solve.roll_reach, 0.15 s either side)
+    assert report.frames_posed < total / 3
     assert_same_motion(session.motion, score_to_motion(score))
     # the walk after the turn heads another way: the end moved
     assert np.linalg.norm(session.motion.root_positions[-1] - before[-1]) > 0.3
@@ -480,6 +482,23 @@ def test_edits_that_leave_a_plan_moved_by_rounding_alone_equal_a_full_solve():
         lambda: score.change_code(turn(), 15),
     ]
     for edit in edits:
+        edit()
+        session.update()
+        assert_same_motion(session.motion, score_to_motion(score))
+
+
+def test_a_support_added_after_a_turn_poses_again_the_feet_that_roll_toward_it():
+    # (found by fuzzing) the plan changes from beat 3.5 on; a foot's roll looks
+    # at the plan around it (solve.roll_reach: 0.15 s) and the right foot, in
+    # the air before 3.5, rolled toward the new plan: 0.01° off at 3.33-3.4
+    rows = [("support_left", 19, 0.0, 1.0), ("support_right", 38, 0.0, 1.0)]
+    rows += [("leg_right", 20, 2.0, 1.0), ("support_left", 1, 2.0, 1.0)]
+    rows += [("support_left", 1, 3.5, 1.0), ("support_right", 42, 3.5, 1.0)]
+    rows += [("support_right", 38, 4.5, 1.0), ("support_left", 19, 6.0, 0.5)]
+    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in rows])
+    session = LiveSession(score)
+    added = Movement("support_left", 13, 5.0, 0.5)
+    for edit in (lambda: score.add(added), lambda: score.remove(added)):
         edit()
         session.update()
         assert_same_motion(session.motion, score_to_motion(score))

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from operator import attrgetter
 
@@ -1680,14 +1681,20 @@ def bearing(plan: FootstepPlan, side: str, beats: np.ndarray) -> np.ndarray:
     it is out of reach it is lifted, not stood on)."""
     beats = np.asarray(beats, dtype=float)
     out = np.ones(beats.shape)
-    weight = plan.weight
+    # the planner writes the entries support by support: supports of the two
+    # feet that overlap and end out of their starts' order leave them out of
+    # time order (and the steps too). Read in time order, the weight at a beat
+    # does not depend on which other beats are asked for with it
+    weight = _in_time_order(plan.weight, _entry_time)
+    free = _in_time_order(plan.free, _step_end)
     if not weight or beats.size == 0:  # only the starting position's: both feet
         return out
-    # the entries in force at these beats, and the first after them (a step that
-    # takes the weight off may have begun before its entry); entries are in time
-    # order, and so are the steps
+    # the entries in force at these beats, and those after them whose steps
+    # began before the last of them (a step that takes the weight off ramps it
+    # from its landing, before its entry: the longest step back, and one more)
+    longest = max((b - a for a, b in free), default=0.0)
     lo = bisect.bisect_right(weight, float(beats.min()), key=_entry_time) - 1
-    hi = bisect.bisect_right(weight, float(beats.max()), key=_entry_time) + 1
+    hi = bisect.bisect_right(weight, float(beats.max()) + longest, key=_entry_time) + 1
     for k in range(max(lo, 0), min(hi, len(weight))):
         t, bears = weight[k]
         end = weight[k + 1][0] if k + 1 < len(weight) else math.inf
@@ -1696,13 +1703,20 @@ def bearing(plan: FootstepPlan, side: str, beats: np.ndarray) -> np.ndarray:
         before = weight[k - 1][1] if k > 0 else frozenset(SIDES)
         if side in before and side not in bears:
             # released by the step ending at t: 1 → 0 from its stepping foot's landing
-            i = bisect.bisect_left(plan.free, t - 1e-9, key=_step_end)
-            if i < len(plan.free) and abs(plan.free[i][1] - t) < 1e-9:
-                a, b = plan.free[i]
+            i = bisect.bisect_left(free, t - 1e-9, key=_step_end)
+            if i < len(free) and abs(free[i][1] - t) < 1e-9:
+                a, b = free[i]
                 start = a + CONTACT * (b - a)
                 ramp = (beats >= start) & (beats < t)
                 out[ramp] = np.minimum(out[ramp], (t - beats[ramp]) / max(t - start, 1e-9))
     return out
+
+
+def _in_time_order(entries: list, key: Callable) -> list:
+    """`entries`, or if they are not, a copy sorted (stably) by `key`."""
+    if all(key(x) <= key(y) for x, y in zip(entries, entries[1:], strict=False)):
+        return entries
+    return sorted(entries, key=key)
 
 
 def _entry_time(entry: tuple[float, frozenset[str]]) -> float:

@@ -336,20 +336,24 @@ def _down_by(m) -> float:
     return m.start + 0.4 * m.duration
 
 
-def leg_gesture_weight(score: Score, side: str, beats: np.ndarray) -> np.ndarray:
+def leg_gesture_weight(
+    score: Score, side: str, beats: np.ndarray, plan: FootstepPlan
+) -> np.ndarray:
     """How much the leg on `side` follows its gesture symbols `(n,)`, 0–1.
 
-    A leg gesture lifts the leg from its start (easing in over LIFT_BEATS, or
-    the movement if shorter) until the next support of that leg starts, which brings it back to the
+    A leg gesture lifts the leg from its start, or from where the other foot,
+    swinging then in a step of the plan, has come down (`_free_of_weight`), easing in over
+    LIFT_BEATS, or the rest of the movement if shorter, until the next support
+    of that leg starts, which brings it back to the
     floor over the first 40% of that support; a support landed from a flight
     (a gap in both support columns before it) brings it down in the air
     instead, over as long before its start (at most the flight), so that the
     foot is on the floor at the landing beat (a grand jeté's front leg)."""
-    return leg_gesture_runs(score, side, beats, starts=False)[0]
+    return leg_gesture_runs(score, side, beats, plan, starts=False)[0]
 
 
 def leg_gesture_runs(
-    score: Score, side: str, beats: np.ndarray, starts: bool = True
+    score: Score, side: str, beats: np.ndarray, plan: FootstepPlan, starts: bool = True
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """`leg_gesture_weight` `(n,)`, and the beat `(n,)` at which the lift or the
     lowering that each beat is in began: the start of the gesture that lifts the
@@ -377,6 +381,7 @@ def leg_gesture_runs(
         gestures += column[a:b]
     gestures.sort(key=_start_of)  # stable: a leg's symbol before a lower leg's
     columns = None  # both feet's supports, once a gesture has a next support
+    other = foot_arrays(plan, "right" if side == "left" else "left")
     for m in gestures:
         i = bisect.bisect_left(supports, m.start, key=_start_of)
         nxt = supports[i] if i < len(supports) else None
@@ -385,7 +390,14 @@ def leg_gesture_runs(
         if nxt is not None and nxt.start + 0.4 * nxt.duration < first:
             continue  # over before these beats
         end = np.inf if nxt is None else nxt.start
-        ramp = min(m.duration, end - m.start, LIFT_BEATS)
+        lift = _free_of_weight(other, m.start)
+        if lift >= end:
+            continue  # the leg steps before the other foot has come down: no gesture
+        # the lift eases in over LIFT_BEATS, or what is left of the gesture (or
+        # of the time to the next support) if shorter
+        ramp = min(end - lift, LIFT_BEATS)
+        if m.end > lift:
+            ramp = min(ramp, m.end - lift)
         # the lowering: from `lower` over `span` beats
         if nxt is not None:
             span = 0.4 * nxt.duration
@@ -399,24 +411,36 @@ def leg_gesture_runs(
         # the gesture weighs from its start until its next support has brought the
         # leg down: only the beats in between (all of them, if not in order)
         if ordered:
-            lo = int(np.searchsorted(beats, m.start, side="left"))
+            lo = int(np.searchsorted(beats, lift, side="left"))
             down = np.inf if nxt is None else nxt.start + 0.4 * nxt.duration
             hi = int(np.searchsorted(beats, down, side="right"))
         else:
             lo, hi = 0, beats.size
         b = beats[lo:hi]
-        on = np.clip((b - m.start) / max(ramp, 1e-9), 0, 1)
+        on = np.clip((b - lift) / max(ramp, 1e-9), 0, 1)
         if nxt is None:
             off = np.zeros_like(b)
         else:
             off = np.clip((b - lower) / span, 0, 1)
-        mine = np.where(b >= m.start, on * (1 - off), 0.0)
+        mine = np.where(b >= lift, on * (1 - off), 0.0)
         if began is not None:
             # the gesture that weighs most says when the run began (the first on a tie)
-            run = m.start if nxt is None else np.where(b >= lower, lower, m.start)
+            run = lift if nxt is None else np.where(b >= lower, lower, lift)
             began[lo:hi] = np.where(mine > w[lo:hi], run, began[lo:hi])
         np.maximum(w[lo:hi], mine, out=w[lo:hi])
     return w * w * (3 - 2 * w), began
+
+
+def _free_of_weight(other: dict[str, np.ndarray], t: float) -> float:
+    """The beat from which a leg whose gesture starts at beat `t` can leave the
+    floor: once the other foot (`other`: its foot_arrays), if it is swinging
+    then in a step, has come down and taken the weight; `t` if it is not.
+    Lifted at once, a leg kicking out as the other foot steps left both feet
+    off the floor, an unwritten hop."""
+    i = int(np.searchsorted(other["t0"], t + 1e-9, side="right")) - 1
+    if i >= 0 and other["kind"][i] == SWING_KIND and other["t1"][i] > t + 1e-9:
+        return float(other["t1"][i])
+    return t
 
 
 def _ended_before(columns: list[list], t: float) -> float:
@@ -705,7 +729,7 @@ def support_legs(
     runs, grid_weights = {}, {}
     for s in SIDES:
         w, began = (np.empty(both.size) for _ in range(2))
-        w[order], began[order] = leg_gesture_runs(score, s, both[order])
+        w[order], began[order] = leg_gesture_runs(score, s, both[order], plan)
         runs[s] = (w[: beats.size], began[: beats.size])
         grid_weights[s] = w[beats.size :]
     weights = {s: runs[s][0] for s in SIDES}
@@ -1086,11 +1110,17 @@ def _roll_grid(rig: Rig, t: np.ndarray) -> np.ndarray:
     whose cones can reach any of the times `t` `(n,)` seconds (`_foot_rolls`)."""
     if t.size == 0:
         return np.zeros(0)
+    return _grid_around(t, roll_reach(rig), ROLL_GRID_SECONDS)
+
+
+def roll_reach(rig: Rig) -> float:
+    """How far, seconds, the foot roll at a time looks at the plan around it
+    (`_foot_rolls`' cones): a cone from further off is under any pitch there.
+    An edit of the plan changes the feet up to this much (and a grid step)
+    before and after it."""
     shapes = _pitch_shapes(rig)
     most = max(float(_pitch(shapes[s], np.array([MAX_ROLL]))[0]) for s in SIDES)
-    # seconds: a cone from further off is under any pitch here
-    reach = (most + HEEL_STRIKE) / FOOT_PITCH_SPEED
-    return _grid_around(t, reach, ROLL_GRID_SECONDS)
+    return (most + HEEL_STRIKE) / FOOT_PITCH_SPEED
 
 
 def _split_samples(samples: SupportSamples, n: int) -> tuple[SupportSamples, SupportSamples]:
