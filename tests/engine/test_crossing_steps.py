@@ -10,7 +10,9 @@ one brought the shins to 1 mm of each other."""
 import numpy as np
 import pytest
 
-from daskel_app.engine.laban2skel.solve import score_to_motion
+from daskel_app.engine.laban2skel.footsteps import SWING_KIND, foot_arrays, plan_footsteps
+from daskel_app.engine.laban2skel.rig import Rig
+from daskel_app.engine.laban2skel.solve import frame_beats, score_to_motion
 from daskel_app.engine.skel2laban import motion_to_score
 from daskel_app.notation.score import Movement, Score
 from daskel_app.notation.symbols import Direction, Level, direction_code
@@ -82,3 +84,31 @@ def test_skel2laban_reads_a_crossing_side_step_as_a_side_step():
     crossed = notated.at("support_left", 2.5)
     assert crossed is not None
     assert crossed.code == direction_code(Direction.RIGHT, Level.MIDDLE)
+
+
+ZIGZAGS = {
+    # every step to the diagonal across the other foot's line, both feet ending
+    # up on one line: each swing passes the other leg
+    "forward": [("support_left", 12), ("support_right", 18)] * 3,
+    "backward": [("support_left", 14), ("support_right", 16)] * 3,
+}
+
+
+@pytest.mark.parametrize("bpm", [90, 120, 160])
+@pytest.mark.parametrize("name", sorted(ZIGZAGS))
+def test_a_swinging_leg_passes_the_other_in_a_walk_of_crossing_diagonals(name, bpm):
+    # each swing bowed toward the other leg (the side of a 1.6 cm offset between
+    # the feet): the legs' centre lines came within 2-24 mm of each other. (With
+    # both feet down, crossed, the legs touch as a dancer's do: not asserted.)
+    moves = [Movement(p, c, float(i), 1.0) for i, (p, c) in enumerate(ZIGZAGS[name])]
+    score = Score("zigzag", bpm, 4, moves)
+    motion = score_to_motion(score, fps=60)
+    beats = frame_beats(score, 60)
+    plan = plan_footsteps(score, Rig(motion.skeleton))
+    swinging = np.zeros(beats.size, bool)
+    for side in ("left", "right"):
+        seg = foot_arrays(plan, side)
+        for t0, t1 in zip(*(seg[k][seg["kind"] == SWING_KIND] for k in ("t0", "t1")), strict=True):
+            swinging |= (beats > t0) & (beats < t1)
+    assert swinging.sum() > beats.size / 3  # most of a walk of steps
+    assert leg_distance(motion)[swinging].min() >= LEG_CLEARANCE

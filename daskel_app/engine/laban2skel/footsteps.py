@@ -734,10 +734,12 @@ class _Planner:
 
     def _swing_bow(self, s: str, target: np.ndarray, step: np.ndarray) -> np.ndarray:
         """The detour `(3,)` of a swing from where foot `s` stands to `target` that
-        keeps its ankle SWING_CLEARANCE from the other ankle: across the path, away
-        from the other foot (in front of it when the path runs through it, behind
-        for a step with a backward part); zero when the path stays clear, or when
-        the other foot is free (it travels with the body too)."""
+        keeps its ankle SWING_CLEARANCE from the other ankle: for a step that
+        crosses the other foot's line, across the path, away from the other foot
+        (in front of it when the path runs through it, behind for a step with a
+        backward part); for one that does not, out to the swinging leg's own
+        side; zero when the path stays clear, or when the other foot is free (it
+        travels with the body too)."""
         o = "right" if s == "left" else "left"
         if o not in self.weight:
             return np.zeros(3)
@@ -753,6 +755,16 @@ class _Planner:
         gap = float(np.linalg.norm(away))
         if gap >= SWING_CLEARANCE or length2 < 1e-12:
             return np.zeros(3)
+        # a path past the other foot that does not cross its line (both ends
+        # crossed, or neither, by CROSS_GAP) goes round it on the swinging leg's
+        # own side: the leg hangs from its own hip, and round the far side it
+        # sweeps through the other leg (feet left on one line by diagonal steps
+        # crossing each other: the legs' centre lines came within 2 mm)
+        own = (1.0 if s == "left" else -1.0) * _yaw_apply(self.facing, np.array([1.0, 0.0, 0.0]))
+        l0, l1 = float((a - other) @ own), float((target - other) @ own)
+        if (l0 < CROSS_GAP) == (l1 < CROSS_GAP):
+            lc = float((a + t * ab - other) @ own)
+            return max(SWING_CLEARANCE - lc, 0.0) * own
         if gap < 1e-6:
             forward = _yaw_apply(self.facing, np.array([0.0, 0.0, 1.0]))
             away = -forward if float(step @ forward) < -1e-9 else forward
