@@ -21,9 +21,8 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from operator import attrgetter
+from operator import attrgetter, itemgetter
 
 import numpy as np
 
@@ -1697,8 +1696,8 @@ def bearing(plan: FootstepPlan, side: str, beats: np.ndarray) -> np.ndarray:
     # feet that overlap and end out of their starts' order leave them out of
     # time order (and the steps too). Read in time order, the weight at a beat
     # does not depend on which other beats are asked for with it
-    weight = _in_time_order(plan.weight, _entry_time)
-    free = _in_time_order(plan.free, _step_end)
+    weight = _in_time_order(plan.weight, 0)
+    free = _in_time_order(plan.free, 1)
     if not weight or beats.size == 0:  # only the starting position's: both feet
         return out
     # the entries in force at these beats, and those after them whose steps
@@ -1724,9 +1723,12 @@ def bearing(plan: FootstepPlan, side: str, beats: np.ndarray) -> np.ndarray:
     return out
 
 
-def _in_time_order(entries: list, key: Callable) -> list:
-    """`entries`, or if they are not, a copy sorted (stably) by `key`."""
-    if all(key(x) <= key(y) for x, y in zip(entries, entries[1:], strict=False)):
+def _in_time_order(entries: list[tuple], index: int) -> list[tuple]:
+    """`entries` if they are in order of their item `index`, else a copy sorted
+    (stably) by it."""
+    key = itemgetter(index)
+    times = list(map(key, entries))
+    if times == sorted(times):
         return entries
     return sorted(entries, key=key)
 
