@@ -112,3 +112,39 @@ def test_a_swinging_leg_passes_the_other_in_a_walk_of_crossing_diagonals(name, b
             swinging |= (beats > t0) & (beats < t1)
     assert swinging.sum() > beats.size / 3  # most of a walk of steps
     assert leg_distance(motion)[swinging].min() >= LEG_CLEARANCE
+
+
+SHIN_RADIUS = 0.034  # the default figure's shin at the ankle, its thinnest (ui/viewport/figure.py)
+
+
+def sideways_run(code: int, bpm: float) -> Score:
+    """A run sideways, the feet in turn: half-beat supports, quarter-beat flights.
+    Each foot lands across the line of the other, which has just left the floor."""
+    moves = [
+        Movement(("support_left", "support_right")[i % 2], code, 0.75 * i, 0.5) for i in range(6)
+    ]
+    return Score("sideways run", bpm, 4, moves)
+
+
+@pytest.mark.parametrize("bpm", [100, 140])
+@pytest.mark.parametrize("code", [13, 17])
+def test_a_sideways_run_crosses_in_front_of_where_the_other_foot_took_off(code, bpm):
+    # the landing foot went through the place the other had just left, and that
+    # foot swung through the landing leg: the legs' centre lines met (0.1-0.7
+    # cm). Now each crossing foot lands in front, and neither leg's centre line
+    # comes inside the other leg (the legs may still touch: two knee radii,
+    # LEG_CLEARANCE, is not kept)
+    score = sideways_run(code, bpm)
+    motion = score_to_motion(score, fps=60)
+    assert leg_distance(motion).min() > SHIN_RADIUS
+
+
+@pytest.mark.parametrize("code", [13, 17])
+def test_skel2laban_reads_a_sideways_run_as_sideways_steps(code):
+    # the steps after the first, which starts from standing (at 140 bpm the
+    # first left support of the run to the left is too brief, 0.09 s, for
+    # Skel2Laban to see the foot down: the right foot crossing in front of where
+    # it took off is then taken for travel, and the next step reads left-backward)
+    back = motion_to_score(score_to_motion(sideways_run(code, 100), fps=60))
+    steps = sorted((m for m in back if m.part.startswith("support_")), key=lambda m: m.start)
+    assert [m.code for m in steps[-5:]] == [code] * 5

@@ -494,6 +494,9 @@ class _Planner:
                         self.releve[s],
                         releve,
                         lift,
+                        # a running foot goes round the leg it passes (both
+                        # landing: the other foot moves too)
+                        self._swing_bow(s, target, step) if len(group) == 1 else np.zeros(3),
                     ),
                 )
                 self._foot(
@@ -716,11 +719,12 @@ class _Planner:
     def _clear_of_other_foot(self, s: str, target: np.ndarray, step: np.ndarray) -> np.ndarray:
         """`target` for foot `s`, moved CROSS_CLEARANCE in front of the other foot
         (behind, when `step` has a backward part) when it crosses the other foot's
-        line and stays there (it carries weight: a free foot travels with the body
-        and closes beside this one instead). The centre of the body is not moved:
-        the next steps go on from it."""
+        line and stays there (it carries weight, or took off for this flight off
+        one foot and swings through from there, a running foot: a free foot
+        travels with the body and closes beside this one instead). The centre of
+        the body is not moved: the next steps go on from it."""
         o = "right" if s == "left" else "left"
-        if o not in self.weight:
+        if not self._stands_in_the_way(o):
             return target
         other = self.feet[o]
         left = _yaw_apply(self.facing, np.array([1.0, 0.0, 0.0]))
@@ -740,7 +744,7 @@ class _Planner:
         side; zero when the path stays clear, or when the other foot is free (it
         travels with the body too)."""
         o = "right" if s == "left" else "left"
-        if o not in self.weight:
+        if not self._stands_in_the_way(o):
             return np.zeros(3)
         other = self.feet[o]
         a = self.feet[s]
@@ -771,6 +775,13 @@ class _Planner:
         else:
             away = away / gap
         return (SWING_CLEARANCE - gap) * away
+
+    def _stands_in_the_way(self, o: str) -> bool:
+        """Whether foot `o`, where it is, is a leg for the other foot to go
+        round: it carries weight, or it is where the body left the floor from
+        for this flight, off that foot alone (a running step: it swings through
+        from there as the other foot lands)."""
+        return o in self.weight or (not self.weight and self.took_off_from == frozenset([o]))
 
     def _crossing_lift(self, s: str, target: np.ndarray) -> float:
         """Extra lift when the swing passes close by the other foot (a crossing step)."""
@@ -1791,7 +1802,7 @@ def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> S
         # speed (sin lifted the ankle at π·lift/time at once, 1.5 m/s in a
         # quick step, and bent a trailing knee in a frame)
         arc = np.sin(np.pi * f) ** 2
-        ground[s] += np.where(swing, arc, 0.0)[:, None] * seg["bow"][idx]
+        ground[s] += np.where(swing | air, arc, 0.0)[:, None] * seg["bow"][idx]
         lift[s] = np.where(lifted, seg["lift"][idx] * arc, 0.0)
         # in the air: with the body's rise, a foot drawn up in a jump 0.1 m (sin²:
         # from and to the body's own speed), a running foot its lift (sin: it
