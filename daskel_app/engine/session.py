@@ -198,6 +198,7 @@ class LiveSession:
             Keyframes(beats, rotations), self.rig, self._directions, self._twists
         )
         self._old_key_beats = self._keys.beats
+        self._key_span = (math.inf, -math.inf)  # the beats an update's keyframes changed over
         check()
         self._plan = plan_footsteps(score, self.rig, self._com_cache, self._plan_resume)
         self._beats = frame_beats(score, self.fps)
@@ -284,7 +285,9 @@ class LiveSession:
                     # through the twist it had then (solve.leg_twists), to its end
                     leg_hi = max(leg_hi, d + reach)
         if lo <= hi:
+            self._key_span = (lo, hi)
             solved = self._update_keyframes(lo, hi, groups)
+            lo, hi = self._key_span
         else:  # no track changed: neither did a keyframe
             solved = 0
             self._old_key_beats = self._keys.beats
@@ -396,9 +399,17 @@ class LiveSession:
         old = self._keys
         m = old.beats.size
         base = self._key_beats()
-        # keyframes refinement added outside the window stay, inside they are made again
-        refined = old.beats[~_in_sorted(self._base_beats, old.beats)]
-        refined = refined[(refined < lo - 1e-9) | (refined > hi + 1e-9)]
+        # keyframes refinement added between base keys outside the window stay;
+        # those between the base keys around it (old or new: a new base key
+        # splits what refinement split before) are made again
+        old_refined = old.beats[~_in_sorted(self._base_beats, old.beats)]
+        refined = old_refined
+        bases = np.union1d(self._base_beats, base)
+        i = int(np.searchsorted(bases, lo - 1e-9, side="left")) - 1
+        j = int(np.searchsorted(bases, hi + 1e-9, side="right"))
+        below = bases[i] if i >= 0 else -math.inf
+        above = bases[j] if j < bases.size else math.inf
+        refined = refined[(refined < below + 1e-9) | (refined > above - 1e-9)]
         refined = refined[~_in_sorted(base, refined)]
         beats = np.insert(base, np.searchsorted(base, refined), refined)
         n = beats.size
@@ -478,6 +489,14 @@ class LiveSession:
         self._keys = Keyframes(new_beats, new_rotations)
         self._base_beats = base
         self._old_key_beats = old.beats
+        # refinement splits made again outside [lo, hi] (between the base keys
+        # around it), old or new, widen the beats whose frames change
+        moved = np.concatenate([old_refined, window.beats])
+        moved = moved[(moved > below) & (moved < above) & ~_in_sorted(base, moved)]
+        self._key_span = (
+            min(lo, moved.min(initial=math.inf)),
+            max(hi, moved.max(initial=-math.inf)),
+        )
         return int(solve.sum() + partly.sum())
 
     def _known_poses(

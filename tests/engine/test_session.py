@@ -502,3 +502,22 @@ def test_a_support_added_after_a_turn_poses_again_the_feet_that_roll_toward_it()
         edit()
         session.update()
         assert_same_motion(session.motion, score_to_motion(score))
+
+
+def test_a_new_key_between_refinement_splits_makes_them_again_and_poses_their_frames():
+    # (found by fuzzing) refinement split the lower leg's move from beat 1 into
+    # thirds; a leg gesture added at 1.25 is a new key inside that stretch, and
+    # a full solve splits 1-1.25 into thirds instead: the old splits at 1.11 and
+    # 1.22 were kept (outside the changed window), and the frames between them
+    # were not posed again (the left thigh 1.9° off)
+    rows = [("support_left", 4, 0.0, 0.5), ("lower_leg_left", 2, 1.0, 1.0)]
+    rows += [("support_right", 27, 1.0, 1.0), ("support_left", 27, 3.0, 1.0)]
+    rows += [("support_right", 18, 3.0, 1.0), ("lower_leg_right", 20, 4.0, 0.5)]
+    rows += [("support_left", 5, 4.0, 0.5)]
+    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in rows])
+    session = LiveSession(score)
+    added = Movement("leg_right", 20, 1.25, 1.0)
+    for edit in (lambda: score.add(added), lambda: score.remove(added)):
+        edit()
+        session.update()
+        assert_same_motion(session.motion, score_to_motion(score))
