@@ -292,10 +292,10 @@ class LiveSession:
             solved = 0
             self._old_key_beats = self._keys.beats
         frame_lo, frame_hi = self._frames_between_keys(lo, hi)
-        if leg_hi > -math.inf:
-            frame_hi = max(frame_hi, self._frame_range(lo, leg_hi)[1])
-        translated = 0
         supports = any(p.startswith("support_") for p in parts)
+        if leg_hi > -math.inf:
+            frame_hi = self._legs_changed_until(lo, leg_hi, frame_lo, frame_hi, supports)
+        translated = 0
         legs = supports or bool(groups & {"leg_left", "leg_right"})
         same_keys = np.array_equal(self._keys.beats, self._old_key_beats)
         if not legs and frame_lo <= frame_hi:
@@ -498,6 +498,39 @@ class LiveSession:
             max(hi, moved.max(initial=-math.inf)),
         )
         return int(solve.sum() + partly.sum())
+
+    def _legs_changed_until(
+        self, lo: float, reach: float, frame_lo: int, frame_hi: int, supports: bool
+    ) -> int:
+        """The last frame to pose again after a leg's track changed over beats
+        from `lo`: up to `frame_hi` (the keyframes' frames from `frame_lo`), and
+        past it to the last frame where the legs' gesture weights or lifting
+        twists (solve.leg_gesture_runs, solve.leg_twists) are not those kept, up
+        to `reach` at most, and the foot roll's reach beyond that (solve.roll_reach:
+        a foot rolls as the weights around it ask). With supports edited too
+        (the plan changes), all up to `reach`, and the roll's reach."""
+        score = self.score
+        margin = (roll_reach(self.rig) + ROLL_GRID_SECONDS) / score.seconds_per_beat
+        last = self._frame_range(lo, reach)[1]
+        if supports:
+            return max(frame_hi, self._frame_range(lo, reach + margin)[1])
+        sel = slice(min(frame_lo, frame_hi + 1), max(last, frame_hi) + 1)
+        beats = self._beats[sel]
+        if beats.size == 0:
+            return frame_hi
+        end = -math.inf
+        for s in SIDES:
+            w, began = leg_gesture_runs(score, s, beats, self._plan)
+            pair = (self._twists[f"leg_{s}"], self._twists[f"lower_leg_{s}"])
+            twists = leg_twists(pair, beats, w, began)
+            off = (w != self._legs.weights[s][sel]) | np.any(
+                twists != self._legs.twists[s][sel], axis=1
+            )
+            if np.any(off):
+                end = max(end, float(beats[np.flatnonzero(off)[-1]]))
+        if end == -math.inf:
+            return frame_hi
+        return max(frame_hi, self._frame_range(lo, end + margin)[1])
 
     def _known_poses(
         self, old: Keyframes, groups: set[str], ready: np.ndarray, ready_rows: np.ndarray

@@ -12,6 +12,7 @@ from daskel_app.engine.laban2skel.footsteps import plan_footsteps
 from daskel_app.engine.laban2skel.rig import SIDES, Rig
 from daskel_app.engine.laban2skel.solve import frame_beats, score_to_motion, support_legs
 from daskel_app.notation.formats import load_score
+from daskel_app.notation.score import Movement, Score
 from daskel_app.skeleton.dancer import default_skeleton
 
 SCORES = Path(__file__).parents[2] / "scores"
@@ -222,8 +223,6 @@ def test_the_toes_straighten_as_a_leg_lifts_off_its_ball(moves):
     # a foot on its ball has its toes bent flat on the floor; lifting into a
     # gesture they straighten with the gesture's weight (they turned 40-52° in
     # a frame, 4,700-6,200 °/s at 120 fps), within a dancer's speed
-    from daskel_app.notation.score import Movement, Score
-
     score = Score(
         tempo_bpm=100, movements=[Movement(p, c, float(a), float(d)) for p, c, a, d in moves]
     )
@@ -285,3 +284,38 @@ def test_the_roll_that_brings_a_foot_in_reach_is_continuous_in_where_the_foot_is
     nudged = _BallRoll(rig, side, ground, heading, hip + 1e-15)
     change = np.abs(nudged.within(limit, lo, hi) - roll.within(limit, lo, hi))
     assert change.max() < 1e-9
+
+
+OVERLAPPING = [
+    # supports of the two feet written over each other (found by fuzzing): a
+    # pivot on the right whose free left foot travels round while its own next
+    # support starts, and a step on the right under way as the left pivots
+    [("support_left", 22, 0.0, 1.5), ("support_right", 23, 1.75, 0.25)]
+    + [("support_left", 17, 3.0, 1.5), ("support_right", 31, 5.0, 1.0)]
+    + [("support_left", 19, 5.25, 1.0)],
+    [("support_right", 26, 0.25, 1.5), ("support_left", 42, 0.5, 0.25)],
+]
+
+
+@pytest.mark.parametrize("rows", OVERLAPPING)
+def test_a_foots_path_is_one_segment_after_another_and_never_jumps(rows):
+    from daskel_app.engine.laban2skel.footsteps import foot_arrays, sample_plan
+
+    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in rows])
+    plan = plan_footsteps(score, Rig(default_skeleton()))
+    beats = np.arange(0.0, score.length_beats, 1.0 / 240)
+    whole = sample_plan(plan, beats)
+    for side in SIDES:
+        seg = foot_arrays(plan, side)
+        # in time order, each starting where the last ended: a beat's segment is
+        # looked up by its start (they overlapped, and the ground point read at
+        # a few beats was not the one read at all of them: 27 cm apart)
+        np.testing.assert_array_less(seg["t0"][1:], seg["t1"][:-1] + 1e-9)
+        np.testing.assert_allclose(seg["t0"][1:], seg["t1"][:-1], atol=1e-9)
+        # no jump: at most 1 cm per 1/240 beat (a foot 2.4 m/s fast at 120 bpm;
+        # the left foot of the first teleported 38 cm)
+        steps = np.linalg.norm(np.diff(whole.ground[side], axis=0), axis=1)
+        assert steps.max() < 0.02, f"{side} jumps {steps.max():.3f} m"
+        for lo in range(0, beats.size, 97):
+            part = sample_plan(plan, beats[lo : lo + 97]).ground[side]
+            np.testing.assert_array_equal(part, whole.ground[side][lo : lo + 97])

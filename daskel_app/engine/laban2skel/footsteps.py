@@ -244,6 +244,12 @@ class _Planner:
             p.facing_v.append(self.facing)
 
     def _foot(self, s: str, seg: FootSegment) -> None:
+        # a foot's segments follow one another: one that would start while the
+        # last is under way (supports written over each other) starts at its end
+        # (sampling looks a beat's segment up by its start)
+        if seg.t0 < self.busy[s] - 1e-9:
+            seg.t0 = self.busy[s]
+        seg.t1 = max(seg.t1, seg.t0)
         # fill the time since the foot's last segment with a planted hold
         if seg.t0 > self.busy[s] + 1e-9:
             self.plan.feet[s].append(
@@ -916,25 +922,29 @@ class _Planner:
         # ball, and closes beside the pivot foot (along a straight line it stayed
         # where it was as the body turned round it: in a whole turn the legs
         # wound through each other)
+        # (a free foot whose own step is still under way goes round once it is
+        # down, in what is left of the turn; not at all if none is)
         closed = pivot + _yaw_apply(self.facing, self.lateral[o] - self.lateral[s])
-        self._foot(
-            o,
-            FootSegment(
-                a,
-                b,
-                "pivot",
-                self.feet[o],
-                closed,
-                self.foot_yaw[o],
-                self.foot_yaw[o] + delta,
-                self.releve[o],
-                self.releve[o],
-                SWING_LIFT,
-                self.feet[o] - ball,
-            ),
-        )
-        self.feet[o] = closed
-        self.foot_yaw[o] += delta
+        t0 = max(a, self.busy[o])
+        if t0 < b - 1e-9:
+            self._foot(
+                o,
+                FootSegment(
+                    t0,
+                    b,
+                    "pivot",
+                    self.feet[o],
+                    closed,
+                    self.foot_yaw[o],
+                    self.foot_yaw[o] + delta,
+                    self.releve[o],
+                    self.releve[o],
+                    SWING_LIFT,
+                    self.feet[o] - ball,
+                ),
+            )
+            self.feet[o] = closed
+            self.foot_yaw[o] += delta
         self.foot_yaw[s] += delta
         self.centre = pivot - _yaw_apply(self.facing, self.lateral[s])
         self.weight = frozenset([s])
