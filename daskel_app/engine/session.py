@@ -329,9 +329,10 @@ class LiveSession:
             a = min([a, *(_open_leg_gesture(score, c) for c in changes)])
             b = max([b, *(_leg_gesture_reach(score, c) for c in changes)])
             if b < math.inf and _gesture_starts_within(score, a, b):
-                # a leg lifts once the other foot's swing then has come down
-                # (solve._free_of_weight): where the plan changed, so may that
-                b += LIFT_BEATS
+                # a leg lifts once the other foot's swings then and soon after
+                # have come down (solve._free_of_weight): where the plan changed,
+                # so may that
+                b += max(_lift_reach(score, self._plan, s) for s in SIDES)
             if a <= b:
                 # the feet roll as the plan around them asks (solve.roll_reach)
                 r = (roll_reach(self.rig) + ROLL_GRID_SECONDS) / score.seconds_per_beat
@@ -567,14 +568,16 @@ class LiveSession:
         """Frames whose slerp uses a keyframe inside [lo, hi] (old keys or new)."""
         if lo > hi:
             return self._beats.size, -1  # none (an empty range that min/max can widen)
-        a, b = -math.inf, math.inf
+        # from the earlier of the keys before lo (old or new: a frame slerps
+        # between the keys around it in either), to the later of those after
+        # hi; where a set has none before lo (after hi), its first (last) key is
+        # held to the start (end)
+        a, b = math.inf, -math.inf
         for keys in (self._keys.beats, self._old_key_beats):  # both sorted
             i = int(np.searchsorted(keys, lo - 1e-9, side="left"))
             j = int(np.searchsorted(keys, hi + 1e-9, side="right"))
-            if i > 0:
-                a = max(a, float(keys[i - 1]))
-            if j < keys.size:
-                b = min(b, float(keys[j]))
+            a = min(a, float(keys[i - 1]) if i > 0 else -math.inf)
+            b = max(b, float(keys[j]) if j < keys.size else math.inf)
         return self._frame_range(a, b)
 
     def _frame_range(self, a: float, b: float) -> tuple[int, int]:
@@ -764,13 +767,13 @@ def _start(m) -> float:
 
 def _lift_reach(score: Score, plan: FootstepPlan, side: str) -> float:
     """The longest a leg on `side` takes, from its gesture's start, to lift
-    into it (once the other foot's swing then has come down:
-    solve._free_of_weight) or to come down from one (solve.leg_gesture_weight),
-    beats."""
+    into it (once the other foot's swings then and soon after have come down:
+    solve._free_of_weight, at most two of them and LIFT_BEATS, then LIFT_BEATS
+    to lift) or to come down from one (solve.leg_gesture_weight), beats."""
     supports = score.for_part(f"support_{side}")
     seg = foot_arrays(plan, "right" if side == "left" else "left")
     swings = (seg["t1"] - seg["t0"])[seg["kind"] == SWING_KIND]
-    lift = LIFT_BEATS + float(swings.max(initial=0.0))
+    lift = 2 * LIFT_BEATS + 2 * float(swings.max(initial=0.0))
     return max([lift, *(0.4 * m.duration for m in supports)])
 
 

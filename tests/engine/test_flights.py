@@ -489,6 +489,14 @@ KICKS = {
     + [("support_right", 11, 1.0, 1.0), ("support_left", 11, 2.0, 1.0)],
     "back": [("support_right", 15, 0.0, 1.0), ("leg_right", 15, 1.0, 1.0)]
     + [("support_left", 15, 1.0, 1.0), ("support_right", 15, 2.0, 1.0)],
+    # from both feet: the stepping foot shifts the weight first and swings
+    # after the kick has begun (both feet were 6 cm up)
+    "from both feet": [("support_left", 10, 0.0, 1.0), ("support_right", 10, 0.0, 1.0)]
+    + [("leg_left", 11, 1.0, 1.0), ("support_right", 11, 1.0, 1.0)]
+    + [("support_left", 11, 2.0, 1.0)],
+    # a kick written a quarter beat before the other foot's step
+    "early": [("support_left", 11, 0.0, 1.0), ("leg_left", 11, 0.75, 1.25)]
+    + [("support_right", 11, 1.0, 1.0), ("support_left", 11, 2.0, 1.0)],
 }
 
 

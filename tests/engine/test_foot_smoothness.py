@@ -319,3 +319,13 @@ def test_a_foots_path_is_one_segment_after_another_and_never_jumps(rows):
         for lo in range(0, beats.size, 97):
             part = sample_plan(plan, beats[lo : lo + 97]).ground[side]
             np.testing.assert_array_equal(part, whole.ground[side][lo : lo + 97])
+
+
+def test_a_foot_at_the_edge_of_its_reach_does_not_roll():
+    # with the reach exactly at the ankle's distance (or a rounding error either
+    # side of it) the foot needs no roll: the closed form wrapped a whole turn
+    # there and gave the most it may roll, a 9 cm jump of the heel
+    _, _, _, roll, lo, hi, _ = _rolls_out_of_reach(3)
+    at = np.sqrt(roll.squared_distance(lo))
+    for f in (1 - 1e-15, 1.0, 1 + 1e-15):
+        np.testing.assert_allclose(roll.within(at * f, lo, hi), lo, atol=1e-9)

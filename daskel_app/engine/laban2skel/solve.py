@@ -341,11 +341,13 @@ def leg_gesture_weight(
 ) -> np.ndarray:
     """How much the leg on `side` follows its gesture symbols `(n,)`, 0–1.
 
-    A leg gesture lifts the leg from its start, or from where the other foot,
-    swinging then in a step of the plan, has come down (`_free_of_weight`), easing in over
-    LIFT_BEATS, or the rest of the movement if shorter, until the next support
-    of that leg starts, which brings it back to the
-    floor over the first 40% of that support; a support landed from a flight
+    A leg gesture lifts the leg from its start, or once the other foot's steps
+    in the plan under way then or soon after have come down
+    (`_free_of_weight`), easing in over LIFT_BEATS, or the rest of the
+    movement if shorter (a gesture over by then is held, and the leg lifts
+    into it over LIFT_BEATS), until the next support of that leg starts, which
+    brings it back to the floor over the first 40% of that support; a support
+    landed from a flight
     (a gap in both support columns before it) brings it down in the air
     instead, over as long before its start (at most the flight), so that the
     foot is on the floor at the landing beat (a grand jeté's front leg)."""
@@ -356,9 +358,10 @@ def leg_gesture_runs(
     score: Score, side: str, beats: np.ndarray, plan: FootstepPlan, starts: bool = True
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """`leg_gesture_weight` `(n,)`, and the beat `(n,)` at which the lift or the
-    lowering that each beat is in began: the start of the gesture that lifts the
-    leg, or of the support that brings it down (meaningless where the weight is
-    1 or 0, and NaN where no gesture weighs).
+    lowering that each beat is in began: when the gesture that lifts the leg
+    lifts it (its start, or later: `_free_of_weight`), or when the support that
+    brings it down does (meaningless where the weight is 1 or 0, and NaN where
+    no gesture weighs).
     Both depend on the beat alone. starts: False to leave the second out (None)."""
     beats = np.asarray(beats, dtype=float)
     w = np.zeros_like(beats)
@@ -408,7 +411,7 @@ def leg_gesture_runs(
             if gap > 1e-9:  # landed from a flight: down by the landing
                 span = min(span, gap)
                 lower = nxt.start - span
-        # the gesture weighs from its start until its next support has brought the
+        # the gesture weighs from its lift until its next support has brought the
         # leg down: only the beats in between (all of them, if not in order)
         if ordered:
             lo = int(np.searchsorted(beats, lift, side="left"))
@@ -434,13 +437,24 @@ def leg_gesture_runs(
 def _free_of_weight(other: dict[str, np.ndarray], t: float) -> float:
     """The beat from which a leg whose gesture starts at beat `t` can leave the
     floor: once the other foot (`other`: its foot_arrays), if it is swinging
-    then in a step, has come down and taken the weight; `t` if it is not.
-    Lifted at once, a leg kicking out as the other foot steps left both feet
-    off the floor, an unwritten hop."""
-    i = int(np.searchsorted(other["t0"], t + 1e-9, side="right")) - 1
-    if i >= 0 and other["kind"][i] == SWING_KIND and other["t1"][i] > t + 1e-9:
-        return float(other["t1"][i])
-    return t
+    then in a step, has come down and taken the weight; and if a swing of it
+    starts while the leg would still be lifting (LIFT_BEATS), once that one
+    has come down too (a step whose weight shifts first, 0.2 of it, swings
+    after the gesture began); `t` if neither. Lifted at once, a leg kicking
+    out as the other foot steps left both feet off the floor, an unwritten
+    hop. At most LIFT_BEATS and two of the other foot's swings after `t`."""
+    t0, t1, kind = other["t0"], other["t1"], other["kind"]
+    lift = t
+    i = int(np.searchsorted(t0, lift + 1e-9, side="right")) - 1
+    if i >= 0 and kind[i] == SWING_KIND and t1[i] > lift + 1e-9:
+        lift = float(t1[i])
+    # the first swing to start after that, if before the lift is over
+    j = int(np.searchsorted(t0, lift + 1e-9, side="left"))
+    while j < t0.size and t0[j] < lift + LIFT_BEATS - 1e-9:
+        if kind[j] == SWING_KIND:
+            return float(t1[j])
+        j += 1
+    return lift
 
 
 def _ended_before(columns: list[list], t: float) -> float:
@@ -1275,11 +1289,15 @@ class _BallRoll:
         r = np.hypot(a, b)
         k = np.divide(limit * limit - self.base, 2.0 * r, out=np.full_like(r, 2.0), where=r > 0)
         down = np.arctan2(b, a) + np.arccos(np.clip(k, -1.0, 1.0))
-        # the crossing downward at p_lo or after it
-        p = p_lo + np.mod(down - p_lo, 2 * math.pi)
+        # the crossing downward at p_lo or after it (one a rounding error before
+        # p_lo is at p_lo, not a turn later)
+        p = p_lo + np.maximum(np.mod(down - p_lo + 1e-12, 2 * math.pi) - 1e-12, 0.0)
         reached = (np.abs(k) <= 1.0) & (p <= p_hi)
         heel = self.length * np.sin(p + angle0) - self.v[1]
-        return np.where(reached, np.clip(heel, lo, hi), hi)
+        out = np.where(reached, np.clip(heel, lo, hi), hi)
+        # an ankle within reach at lo already (the caller's test of that can
+        # round the other way) stays at lo
+        return np.where(self.squared_distance(lo) <= limit * limit, lo, out)
 
     def closest(self) -> np.ndarray:
         """The heel raise `(n,)` metres at which the ankle comes closest to the
