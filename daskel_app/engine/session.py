@@ -807,13 +807,19 @@ def _plan_difference(
     foot_first = min(_first_foot_difference(old, new, s) for s in new.feet)
     flights_same = old.flights == new.flights
     facing_same = old.facing_t == new.facing_t and old.facing_v == new.facing_v
+    # the weight the feet bear (footsteps.bearing): its entries, and the steps
+    # that ramp it off a foot (from the stepping foot's landing to the step's end)
+    weight_same = old.weight == new.weight and old.free == new.free
     if first == n == ot.size == nt.size and foot_first == math.inf and flights_same:
-        if facing_same:
+        if facing_same and weight_same:
             return math.inf, -math.inf, (0.0, np.zeros(3))
     a = min(nt[max(first - 2, 0)] if nt.size else 0.0, foot_first)
     changed_flights = _flight_changes(old.flights, new.flights)
     if changed_flights:
         a = min([a, *(f[0] for f in changed_flights)])
+    changed_weight = [] if weight_same else _weight_changes(old, new)
+    if changed_weight:
+        a = min(a, *(t0 for t0, _ in changed_weight))
     # from the back: the longest tail that is the old one moved, turned about the
     # vertical by the change of the final facing (a changed turn) and translated
     # (all keys compared at once: the same as walking back key by key until one
@@ -836,6 +842,8 @@ def _plan_difference(
     b = max(b, _last_foot_difference(old, new, turn, shift))
     if changed_flights:
         b = max(b, *(f[1] for f in changed_flights))
+    if changed_weight:
+        b = max(b, *(t1 for _, t1 in changed_weight))
     if b == math.inf or not _same_facing_after(old, new, b, turn):
         return a, math.inf, None
     return a, b, (turn, shift)
@@ -856,6 +864,15 @@ def _same_facing_after(old: FootstepPlan, new: FootstepPlan, beat: float, turn: 
     probe = np.append(probe, beat)
     off = np.interp(probe, nt, nv) - np.interp(probe, ot, ov) - turn
     return bool(np.all(np.abs(off) < _SAME))
+
+
+def _weight_changes(old: FootstepPlan, new: FootstepPlan) -> list[tuple[float, float]]:
+    """The beats `(from, to)` over which each weight entry or weight-taking step
+    in one plan and not the other changes what a foot bears (footsteps.bearing:
+    an entry from the longest step before it, a step over its length)."""
+    longest = max((b - a for a, b in old.free + new.free), default=0.0)
+    out = [(t - longest, t) for t, _ in set(old.weight) ^ set(new.weight)]
+    return out + list(set(old.free) ^ set(new.free))
 
 
 def _flight_changes(old: list, new: list) -> list:
