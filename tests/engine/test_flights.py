@@ -538,3 +538,41 @@ def test_the_weight_a_foot_bears_does_not_depend_on_the_beats_asked_with_it():
         for lo in range(0, beats.size, 5):
             part = bearing(plan, side, beats[lo : lo + 5])
             np.testing.assert_array_equal(part, whole[lo : lo + 5], err_msg=f"{side} at {lo}")
+
+
+@pytest.mark.parametrize("bpm", [90, 140])
+@pytest.mark.parametrize("code", [11, 13, 15, 17, 20, 2])
+def test_both_feet_stepping_off_both_feet_leave_one_on_the_floor(code, bpm):
+    # a support in both columns that moves both feet, from both feet, with no
+    # gap before it: the feet step one after the other (both swung at once,
+    # 6-18 cm up together: an unwritten jump)
+    rows = [("support_left", code, 0.0, 1.0), ("support_right", code, 0.0, 1.0)]
+    rows += [("support_left", 10, 1.0, 1.0), ("support_right", 10, 1.0, 1.0)]
+    score = Score(tempo_bpm=bpm, movements=[Movement(*m) for m in rows])
+    assert not gaps(score)
+    motion = score_to_motion(score, fps=FPS)
+    lowest = np.minimum(clearance(motion, "left"), clearance(motion, "right"))
+    assert lowest.max() < 0.01
+    # and both got there: the feet are as far apart at the end as at the start
+    p = motion.world_positions()
+    feet = [motion.joint_names.index(j) for j in ("LeftFoot", "RightFoot")]
+    width = np.linalg.norm(p[:, feet[0]] - p[:, feet[1]], axis=1)
+    assert width[-1] == pytest.approx(width[0], abs=0.01)
+
+
+@pytest.mark.parametrize("code", [11, 15, 17, 20])
+def test_skel2laban_reads_both_feet_stepping_as_one_support_of_both(code):
+    # read as they were written, where the feet stepped off together it read
+    # a support in place first and the step half a beat late. (To the right,
+    # 13, the right foot leads and the left foot's closing still reads as a
+    # place step of its own: not asserted.)
+    from daskel_app.engine.skel2laban import motion_to_score
+
+    rows = [("support_left", code, 0.0, 1.0), ("support_right", code, 0.0, 1.0)]
+    score = Score(tempo_bpm=90, movements=[Movement(*m) for m in rows])
+    back = motion_to_score(score_to_motion(score, fps=60))
+    first = sorted((m for m in back if m.part.startswith("support_")), key=lambda m: m.start)
+    assert [(m.part, m.code, m.start) for m in first[:2]] == [
+        ("support_left", code, 0.0),
+        ("support_right", code, 0.0),
+    ]

@@ -478,6 +478,23 @@ class _Planner:
             else (Level.HIGH if Level.HIGH in levels else Level.MIDDLE)
         )
         d = b - a
+        # both feet stepping off both, together: one after the other (at once,
+        # both left the floor, an unwritten jump), the one on the side stepped
+        # to first (else the left)
+        staggered = {}
+        if len(group) == 2 and not airborne and self.weight == frozenset(SIDES):
+            moving = [
+                np.linalg.norm(targets[x] - self.feet[x]) > 1e-4 and x not in self.aloft
+                for x in sides
+            ]
+            if all(moving):
+                side_ways = float(np.mean([step_vector(m.code, 1.0)[0] for m in group]))
+                first = "right" if side_ways < -1e-9 else "left"
+                second = "right" if first == "left" else "left"
+                staggered = {
+                    first: (a + 0.1 * d, a + 0.45 * d),
+                    second: (a + 0.45 * d, a + 0.8 * d),
+                }
         for m, s in zip(group, sides, strict=True):
             target = targets[s]
             releve = RELEVE_HEIGHT if level_of(m.code) is Level.HIGH else 0.0
@@ -528,6 +545,8 @@ class _Planner:
                     rise = min(GRAVITY * hop * hop / 8.0, STEP_HOP_RISE)
                     self.plan.flights.append((a, t_contact, rise))
                     lift_at, kind = a, "swing"
+                elif s in staggered:
+                    (lift_at, t_contact), kind = staggered[s], "swing"
                 elif s in self.weight:
                     lift_at, kind = a + 0.2 * d, "swing"  # first the weight shifts
                     t_contact = a + CONTACT * d
