@@ -50,6 +50,7 @@ from daskel_app.engine.laban2skel.footsteps import (
     SWING_KIND,
     FootstepPlan,
     foot_arrays,
+    in_time_order,
     pelvis_keys,
     plan_footsteps,
 )
@@ -294,7 +295,7 @@ class LiveSession:
         frame_lo, frame_hi = self._frames_between_keys(lo, hi)
         supports = any(p.startswith("support_") for p in parts)
         if leg_hi > -math.inf:
-            frame_hi = self._legs_changed_until(lo, leg_hi, frame_lo, frame_hi, supports)
+            frame_lo, frame_hi = self._legs_changed(lo, leg_hi, frame_lo, frame_hi, supports)
         translated = 0
         legs = supports or bool(groups & {"leg_left", "leg_right"})
         same_keys = np.array_equal(self._keys.beats, self._old_key_beats)
@@ -334,8 +335,10 @@ class LiveSession:
                 # so may that
                 b += max(_lift_reach(score, self._plan, s) for s in SIDES)
             if a <= b:
-                # the feet roll as the plan around them asks (solve.roll_reach)
+                # the feet roll as the plan around them asks (solve.roll_reach),
+                # and a swing hangs from where the leg was at its lift-off
                 r = (roll_reach(self.rig) + ROLL_GRID_SECONDS) / score.seconds_per_beat
+                b = max(b, _swings_lifting_off(self._plan, a - r, b + r))
                 fa, fb = self._frame_range(a - r, b + r)
                 frame_lo, frame_hi = min(frame_lo, fa), max(frame_hi, fb)
             if move is not None:
@@ -500,38 +503,42 @@ class LiveSession:
         )
         return int(solve.sum() + partly.sum())
 
-    def _legs_changed_until(
+    def _legs_changed(
         self, lo: float, reach: float, frame_lo: int, frame_hi: int, supports: bool
-    ) -> int:
-        """The last frame to pose again after a leg's track changed over beats
-        from `lo`: up to `frame_hi` (the keyframes' frames from `frame_lo`), and
-        past it to the last frame where the legs' gesture weights or lifting
-        twists (solve.leg_gesture_runs, solve.leg_twists) are not those kept, up
-        to `reach` at most, and the foot roll's reach beyond that (solve.roll_reach:
-        a foot rolls as the weights around it ask). With supports edited too
-        (the plan changes), all up to `reach`, and the roll's reach."""
+    ) -> tuple[int, int]:
+        """The frames to pose again after a leg's track changed over beats from
+        `lo`: `frame_lo`..`frame_hi` (the keyframes' frames), and those where the
+        legs' gesture weights or lifting twists (solve.leg_gesture_runs,
+        solve.leg_twists) are not those kept, up to `reach` at most, widened by
+        the foot roll's reach either side (solve.roll_reach: a foot rolls as the
+        weights around it ask). With supports edited too (the plan changes), all
+        from the roll's reach before `lo` to that after `reach`."""
         score = self.score
         margin = (roll_reach(self.rig) + ROLL_GRID_SECONDS) / score.seconds_per_beat
-        last = self._frame_range(lo, reach)[1]
+        first, last = self._frame_range(lo - margin, reach)
         if supports:
-            return max(frame_hi, self._frame_range(lo, reach + margin)[1])
-        sel = slice(min(frame_lo, frame_hi + 1), max(last, frame_hi) + 1)
+            a, b = lo - margin, reach + margin
+            wide = self._frame_range(a, max(b, _swings_lifting_off(self._plan, a, b)))
+            return min(frame_lo, wide[0]), max(frame_hi, wide[1])
+        sel = slice(first, last + 1)
         beats = self._beats[sel]
-        if beats.size == 0:
-            return frame_hi
-        end = -math.inf
+        changed = np.zeros(beats.size, dtype=bool)
         for s in SIDES:
             w, began = leg_gesture_runs(score, s, beats, self._plan)
             pair = (self._twists[f"leg_{s}"], self._twists[f"lower_leg_{s}"])
             twists = leg_twists(pair, beats, w, began)
-            off = (w != self._legs.weights[s][sel]) | np.any(
+            changed |= (w != self._legs.weights[s][sel]) | np.any(
                 twists != self._legs.twists[s][sel], axis=1
             )
-            if np.any(off):
-                end = max(end, float(beats[np.flatnonzero(off)[-1]]))
-        if end == -math.inf:
-            return frame_hi
-        return max(frame_hi, self._frame_range(lo, end + margin)[1])
+        if not np.any(changed):
+            return frame_lo, frame_hi
+        at = np.flatnonzero(changed)
+        a, b = float(beats[at[0]]) - margin, float(beats[at[-1]]) + margin
+        # a swing hangs its foot from where the leg was at its lift-off
+        # (solve._reach_at_lift_off): one lifting off in there, to its end
+        b = max(b, _swings_lifting_off(self._plan, a, b))
+        wide = self._frame_range(a, b)
+        return min(frame_lo, wide[0]), max(frame_hi, wide[1])
 
     def _known_poses(
         self, old: Keyframes, groups: set[str], ready: np.ndarray, ready_rows: np.ndarray
@@ -777,6 +784,17 @@ def _lift_reach(score: Score, plan: FootstepPlan, side: str) -> float:
     return max([lift, *(0.4 * m.duration for m in supports)])
 
 
+def _swings_lifting_off(plan: FootstepPlan, a: float, b: float) -> float:
+    """The latest end of a swing (either foot) lifting off in [a, b]; −inf if none."""
+    out = -math.inf
+    for side in SIDES:
+        seg = foot_arrays(plan, side)
+        swing = (seg["kind"] == SWING_KIND) & (seg["t0"] >= a - 1e-9) & (seg["t0"] <= b + 1e-9)
+        if np.any(swing):
+            out = max(out, float(seg["t1"][swing].max()))
+    return out
+
+
 def _gesture_starts_within(score: Score, a: float, b: float) -> bool:
     """True if a leg or lower-leg gesture of either leg starts in [a, b]."""
     for side in SIDES:
@@ -867,12 +885,24 @@ def _same_facing_after(old: FootstepPlan, new: FootstepPlan, beat: float, turn: 
 
 
 def _weight_changes(old: FootstepPlan, new: FootstepPlan) -> list[tuple[float, float]]:
-    """The beats `(from, to)` over which each weight entry or weight-taking step
-    in one plan and not the other changes what a foot bears (footsteps.bearing:
-    an entry from the longest step before it, a step over its length)."""
+    """The beats `(from, to)` over which the weight entries or weight-taking
+    steps of two plans make the feet bear differently (footsteps.bearing reads
+    the entries in time order, each in force until the next, and ramps the
+    weight off a foot over the step ending at an entry): from the longest step
+    before the first entry that differs to the next entry after the last that
+    does (in either plan); each step in one plan and not the other over its
+    length."""
     longest = max((b - a for a, b in old.free + new.free), default=0.0)
-    out = [(t - longest, t) for t, _ in set(old.weight) ^ set(new.weight)]
-    return out + list(set(old.free) ^ set(new.free))
+    wa, wb = in_time_order(old.weight, 0), in_time_order(new.weight, 0)
+    out = list(set(old.free) ^ set(new.free))
+    if wa != wb:
+        n = min(len(wa), len(wb))
+        i = next((k for k in range(n) if wa[k] != wb[k]), n)
+        j = next((k for k in range(n - i) if wa[-1 - k] != wb[-1 - k]), n - i)
+        starts = [w[i][0] for w in (wa, wb) if i < len(w)]
+        ends = [w[len(w) - j][0] if j else math.inf for w in (wa, wb)]
+        out.append((min(starts) - longest, max(ends)))
+    return out
 
 
 def _flight_changes(old: list, new: list) -> list:

@@ -294,6 +294,12 @@ OVERLAPPING = [
     + [("support_left", 17, 3.0, 1.5), ("support_right", 31, 5.0, 1.0)]
     + [("support_left", 19, 5.25, 1.0)],
     [("support_right", 26, 0.25, 1.5), ("support_left", 42, 0.5, 0.25)],
+    # a turn on the right foot over two beats with the left stepping inside it:
+    # the left's swing, started after the turn's free-foot segment, ended where
+    # it began (cut to nothing) and the foot jumped 37 cm in a frame
+    [("support_right", 11, 0.0, 1.0), ("support_right", 32, 1.0, 2.0)]
+    + [("support_left", 11, 2.5, 1.0)],
+    [("support_right", 32, 0.0, 2.0), ("support_left", 11, 1.0, 1.5)],
 ]
 
 
@@ -310,8 +316,10 @@ def test_a_foots_path_is_one_segment_after_another_and_never_jumps(rows):
         # in time order, each starting where the last ended: a beat's segment is
         # looked up by its start (they overlapped, and the ground point read at
         # a few beats was not the one read at all of them: 27 cm apart)
-        np.testing.assert_array_less(seg["t0"][1:], seg["t1"][:-1] + 1e-9)
         np.testing.assert_allclose(seg["t0"][1:], seg["t1"][:-1], atol=1e-9)
+        # and none is cut to nothing (a jump to its end)
+        moving = np.linalg.norm(seg["p1"] - seg["p0"], axis=1) > 1e-6
+        assert np.all((seg["t1"] - seg["t0"])[moving] > 0.1)
         # no jump: at most 1 cm per 1/240 beat (a foot 2.4 m/s fast at 120 bpm;
         # the left foot of the first teleported 38 cm)
         steps = np.linalg.norm(np.diff(whole.ground[side], axis=0), axis=1)

@@ -521,3 +521,37 @@ def test_a_new_key_between_refinement_splits_makes_them_again_and_poses_their_fr
         edit()
         session.update()
         assert_same_motion(session.motion, score_to_motion(score))
+
+
+REVIEWED = [
+    # (found by review) a moved turn makes a flight, and what the feet bear
+    # changes past the last pelvis key that did: the tail was moved, 17.6° off
+    (
+        90,
+        [("support_left", 41, 0.25, 2.0), ("support_right", 16, 1.0, 0.25)]
+        + [("support_right", 42, 1.75, 0.5), ("support_left", 32, 2.25, 2.0)],
+        ("support_right", 1, 1.5),
+    ),
+    # a lower-leg gesture moved earlier changes the left leg's weight where the
+    # right foot lifts off into a swing: that swing hangs from where the leg
+    # was then, to its end (0.01° off over half a beat after the frames posed)
+    (
+        120,
+        [("support_left", 16, 0.0, 0.25), ("support_left", 27, 0.25, 1.0)]
+        + [("lower_leg_right", 3, 0.5, 0.5), ("leg_right", 1, 1.25, 0.25)]
+        + [("support_right", 12, 1.25, 0.75), ("lower_leg_left", 17, 2.0, 0.25)]
+        + [("support_left", 4, 2.0, 0.25), ("leg_right", 1, 2.25, 0.25)]
+        + [("lower_leg_left", 10, 2.25, 1.0), ("support_right", 22, 2.25, 2.0)],
+        ("lower_leg_left", 0, 1.75),
+    ),
+]
+
+
+@pytest.mark.parametrize(("bpm", "rows", "moved"), REVIEWED)
+def test_moves_found_by_review_equal_a_full_solve(bpm, rows, moved):
+    score = Score(tempo_bpm=bpm, movements=[Movement(*m) for m in rows])
+    session = LiveSession(score)
+    part, index, to = moved
+    score.move(score.for_part(part)[index], to)
+    session.update()
+    assert_same_motion(session.motion, score_to_motion(score))

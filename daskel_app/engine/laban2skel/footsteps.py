@@ -109,8 +109,8 @@ class FootSegment:
     yaw0, yaw1: the foot's heading (radians about +y); releve0/1: heel raise
     (metres) at each end; lift: the ankle's extra height mid-way (metres; for
     'air', a running foot's swing: RUN_LIFT, or 0 for a foot drawn up in a jump);
-    bow: for a swing, the ankle's sideways detour mid-way `(3,)` metres (a swing
-    that would brush the other leg bows out around it).
+    bow: for a swing or a foot in the air, the ankle's sideways detour mid-way
+    `(3,)` metres (a swing that would brush the other leg bows out around it).
     """
 
     t0: float
@@ -245,11 +245,14 @@ class _Planner:
 
     def _foot(self, s: str, seg: FootSegment) -> None:
         # a foot's segments follow one another: one that would start while the
-        # last is under way (supports written over each other) starts at its end
-        # (sampling looks a beat's segment up by its start)
+        # last is under way (supports written over each other) starts at its end,
+        # and takes as long as it would have (sampling looks a beat's segment up
+        # by its start; cut short, a swing ended where it began and the foot
+        # jumped to its target)
         if seg.t0 < self.busy[s] - 1e-9:
+            length = max(seg.t1 - seg.t0, 0.0)
             seg.t0 = self.busy[s]
-        seg.t1 = max(seg.t1, seg.t0)
+            seg.t1 = seg.t0 + length
         # fill the time since the foot's last segment with a planted hold
         if seg.t0 > self.busy[s] + 1e-9:
             self.plan.feet[s].append(
@@ -767,7 +770,8 @@ class _Planner:
         (in front of it when the path runs through it, behind for a step with a
         backward part); for one that does not, out to the swinging leg's own
         side; zero when the path stays clear, or when the other foot is free (it
-        travels with the body too)."""
+        travels with the body too), unless it just took off for this flight off
+        that foot alone (`_stands_in_the_way`)."""
         o = "right" if s == "left" else "left"
         if not self._stands_in_the_way(o):
             return np.zeros(3)
@@ -942,28 +946,26 @@ class _Planner:
         # where it was as the body turned round it: in a whole turn the legs
         # wound through each other)
         # (a free foot whose own step is still under way goes round once it is
-        # down, in what is left of the turn; not at all if none is)
+        # down: `_foot` starts it then)
         closed = pivot + _yaw_apply(self.facing, self.lateral[o] - self.lateral[s])
-        t0 = max(a, self.busy[o])
-        if t0 < b - 1e-9:
-            self._foot(
-                o,
-                FootSegment(
-                    t0,
-                    b,
-                    "pivot",
-                    self.feet[o],
-                    closed,
-                    self.foot_yaw[o],
-                    self.foot_yaw[o] + delta,
-                    self.releve[o],
-                    self.releve[o],
-                    SWING_LIFT,
-                    self.feet[o] - ball,
-                ),
-            )
-            self.feet[o] = closed
-            self.foot_yaw[o] += delta
+        self._foot(
+            o,
+            FootSegment(
+                a,
+                b,
+                "pivot",
+                self.feet[o],
+                closed,
+                self.foot_yaw[o],
+                self.foot_yaw[o] + delta,
+                self.releve[o],
+                self.releve[o],
+                SWING_LIFT,
+                self.feet[o] - ball,
+            ),
+        )
+        self.feet[o] = closed
+        self.foot_yaw[o] += delta
         self.foot_yaw[s] += delta
         self.centre = pivot - _yaw_apply(self.facing, self.lateral[s])
         self.weight = frozenset([s])
@@ -1736,8 +1738,8 @@ def bearing(plan: FootstepPlan, side: str, beats: np.ndarray) -> np.ndarray:
     # feet that overlap and end out of their starts' order leave them out of
     # time order (and the steps too). Read in time order, the weight at a beat
     # does not depend on which other beats are asked for with it
-    weight = _in_time_order(plan.weight, 0)
-    free = _in_time_order(plan.free, 1)
+    weight = in_time_order(plan.weight, 0)
+    free = in_time_order(plan.free, 1)
     if not weight or beats.size == 0:  # only the starting position's: both feet
         return out
     # the entries in force at these beats, and those after them whose steps
@@ -1763,7 +1765,7 @@ def bearing(plan: FootstepPlan, side: str, beats: np.ndarray) -> np.ndarray:
     return out
 
 
-def _in_time_order(entries: list[tuple], index: int) -> list[tuple]:
+def in_time_order(entries: list[tuple], index: int) -> list[tuple]:
     """`entries` if they are in order of their item `index`, else a copy sorted
     (stably) by it."""
     key = itemgetter(index)
