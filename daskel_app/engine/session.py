@@ -835,6 +835,9 @@ def _plan_difference(
     changed_flights = _flight_changes(old.flights, new.flights)
     if changed_flights:
         a = min([a, *(f[0] for f in changed_flights)])
+    if not facing_same:
+        # the facing is piecewise linear: from the key before the first that differs
+        a = min(a, _first_facing_difference(old, new))
     changed_weight = [] if weight_same else _weight_changes(old, new)
     if changed_weight:
         a = min(a, *(t0 for t0, _ in changed_weight))
@@ -882,6 +885,24 @@ def _same_facing_after(old: FootstepPlan, new: FootstepPlan, beat: float, turn: 
     probe = np.append(probe, beat)
     off = np.interp(probe, nt, nv) - np.interp(probe, ot, ov) - turn
     return bool(np.all(np.abs(off) < _SAME))
+
+
+def _first_facing_difference(old: FootstepPlan, new: FootstepPlan) -> float:
+    """The beat from which two plans' facings (piecewise linear between their
+    keys) may differ: the key before the first that differs (−inf if that is
+    the first)."""
+    n = min(len(old.facing_t), len(new.facing_t))
+    k = next(
+        (
+            i
+            for i in range(n)
+            if old.facing_t[i] != new.facing_t[i] or old.facing_v[i] != new.facing_v[i]
+        ),
+        n,
+    )
+    if k == 0:
+        return -math.inf
+    return float(new.facing_t[k - 1])
 
 
 def _weight_changes(old: FootstepPlan, new: FootstepPlan) -> list[tuple[float, float]]:

@@ -555,3 +555,18 @@ def test_moves_found_by_review_equal_a_full_solve(bpm, rows, moved):
     score.move(score.for_part(part)[index], to)
     session.update()
     assert_same_motion(session.motion, score_to_motion(score))
+
+
+def test_a_half_turn_changed_to_the_other_way_poses_the_turn_again():
+    # (found by review's fuzzing) a half turn counter-clockwise made clockwise
+    # ends facing the same way (the tail is the old one turned by a whole turn),
+    # but the facing differs over the turn itself: its frames were kept, 180°
+    # off
+    rows = [("support_left", 32, 0.0, 2.0), ("support_right", 44, 0.25, 1.0)]
+    rows += [("support_left", 44, 2.0, 1.0), ("support_right", 25, 2.5, 1.0)]
+    rows += [("support_left", 34, 3.0, 1.5), ("support_left", 32, 4.5, 1.0)]
+    score = Score(tempo_bpm=90, movements=[Movement(*m) for m in rows])
+    session = LiveSession(score)
+    score.change_code(score.for_part("support_left")[1], 34)
+    session.update()
+    assert_same_motion(session.motion, score_to_motion(score))
