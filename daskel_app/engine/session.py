@@ -332,8 +332,9 @@ class LiveSession:
             if b < math.inf and _gesture_starts_within(score, a, b):
                 # a leg lifts once the other foot's swings then and soon after
                 # have come down (solve._free_of_weight): where the plan changed,
-                # so may that
-                b += max(_lift_reach(score, self._plan, s) for s in SIDES)
+                # so may that, up to the lift's reach past it
+                reach = b + max(_lift_reach(score, self._plan, s) for s in SIDES)
+                b = max(b, self._weights_changed_after(b, reach))
             if a <= b:
                 # the feet roll as the plan around them asks (solve.roll_reach),
                 # and a swing hangs from where the leg was at its lift-off
@@ -539,6 +540,21 @@ class LiveSession:
         b = max(b, _swings_lifting_off(self._plan, a, b))
         wide = self._frame_range(a, b)
         return min(frame_lo, wide[0]), max(frame_hi, wide[1])
+
+    def _weights_changed_after(self, b: float, reach: float) -> float:
+        """The last beat in (b, reach] at which the legs' gesture weights or
+        lifting twists with the plan as it is now are not those kept (−inf if
+        none)."""
+        sel = slice(self._frame_range(b, b)[1], self._frame_range(b, reach)[1] + 1)
+        beats = self._beats[sel]
+        changed = np.zeros(beats.size, dtype=bool)
+        for s in SIDES:
+            w, began = leg_gesture_runs(self.score, s, beats, self._plan)
+            pair = (self._twists[f"leg_{s}"], self._twists[f"lower_leg_{s}"])
+            changed |= (w != self._legs.weights[s][sel]) | np.any(
+                leg_twists(pair, beats, w, began) != self._legs.twists[s][sel], axis=1
+            )
+        return float(beats[np.flatnonzero(changed)[-1]]) if np.any(changed) else -math.inf
 
     def _known_poses(
         self, old: Keyframes, groups: set[str], ready: np.ndarray, ready_rows: np.ndarray
