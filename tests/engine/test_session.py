@@ -439,25 +439,6 @@ def test_support_removals_found_by_fuzzing_equal_a_full_solve(after, removed):
         assert_same_motion(session.motion, score_to_motion(score))
 
 
-def test_a_leg_gesture_added_before_another_lifts_the_leg_through_the_others_lift():
-    # (found by fuzzing) the left leg's gesture at 5 lifted it from the floor
-    # over half a beat; one added at 3.5 lifts it already, so the leg weighs
-    # all of it from 4 on: the frames of the later gesture's lift (5-5.5),
-    # past the keyframes around the changed track, change too (24° off)
-    rows = [("support_left", 10, 0.0, 1.0), ("leg_left", 14, 1.5, 1.0)]
-    rows += [("support_right", 12, 1.5, 1.0), ("leg_right", 2, 3.0, 1.0)]
-    rows += [("support_left", 13, 3.0, 1.0), ("leg_left", 11, 5.0, 1.0)]
-    rows += [("support_right", 15, 5.0, 1.0), ("support_left", 13, 6.5, 0.5)]
-    rows += [("leg_left", 20, 7.0, 0.5), ("support_right", 12, 7.0, 0.5)]
-    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in rows])
-    session = LiveSession(score)
-    added = Movement("leg_left", 14, 3.5, 0.5)
-    for edit in (lambda: score.add(added), lambda: score.remove(added)):
-        edit()
-        session.update()
-        assert_same_motion(session.motion, score_to_motion(score))
-
-
 def test_edits_that_leave_a_plan_moved_by_rounding_alone_equal_a_full_solve():
     # (found by fuzzing) after these edits the re-planned steps are a fresh
     # plan's to 2e-16 m; the foot roll that keeps the landing right foot in
@@ -482,42 +463,6 @@ def test_edits_that_leave_a_plan_moved_by_rounding_alone_equal_a_full_solve():
         lambda: score.change_code(turn(), 15),
     ]
     for edit in edits:
-        edit()
-        session.update()
-        assert_same_motion(session.motion, score_to_motion(score))
-
-
-def test_a_support_added_after_a_turn_poses_again_the_feet_that_roll_toward_it():
-    # (found by fuzzing) the plan changes from beat 3.5 on; a foot's roll looks
-    # at the plan around it (solve.roll_reach: 0.15 s) and the right foot, in
-    # the air before 3.5, rolled toward the new plan: 0.01° off at 3.33-3.4
-    rows = [("support_left", 19, 0.0, 1.0), ("support_right", 38, 0.0, 1.0)]
-    rows += [("leg_right", 20, 2.0, 1.0), ("support_left", 1, 2.0, 1.0)]
-    rows += [("support_left", 1, 3.5, 1.0), ("support_right", 42, 3.5, 1.0)]
-    rows += [("support_right", 38, 4.5, 1.0), ("support_left", 19, 6.0, 0.5)]
-    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in rows])
-    session = LiveSession(score)
-    added = Movement("support_left", 13, 5.0, 0.5)
-    for edit in (lambda: score.add(added), lambda: score.remove(added)):
-        edit()
-        session.update()
-        assert_same_motion(session.motion, score_to_motion(score))
-
-
-def test_a_new_key_between_refinement_splits_makes_them_again_and_poses_their_frames():
-    # (found by fuzzing) refinement split the lower leg's move from beat 1 into
-    # thirds; a leg gesture added at 1.25 is a new key inside that stretch, and
-    # a full solve splits 1-1.25 into thirds instead: the old splits at 1.11 and
-    # 1.22 were kept (outside the changed window), and the frames between them
-    # were not posed again (the left thigh 1.9° off)
-    rows = [("support_left", 4, 0.0, 0.5), ("lower_leg_left", 2, 1.0, 1.0)]
-    rows += [("support_right", 27, 1.0, 1.0), ("support_left", 27, 3.0, 1.0)]
-    rows += [("support_right", 18, 3.0, 1.0), ("lower_leg_right", 20, 4.0, 0.5)]
-    rows += [("support_left", 5, 4.0, 0.5)]
-    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in rows])
-    session = LiveSession(score)
-    added = Movement("leg_right", 20, 1.25, 1.0)
-    for edit in (lambda: score.add(added), lambda: score.remove(added)):
         edit()
         session.update()
         assert_same_motion(session.motion, score_to_motion(score))
@@ -570,3 +515,55 @@ def test_a_half_turn_changed_to_the_other_way_poses_the_turn_again():
     score.change_code(score.for_part("support_left")[1], 34)
     session.update()
     assert_same_motion(session.motion, score_to_motion(score))
+
+
+ADDED = [
+    # (found by fuzzing) scores, and a movement added to each then taken away
+    pytest.param(
+        # the left leg's gesture at 5 lifted it from the floor over half a beat;
+        # one added at 3.5 lifts it already, so the leg weighs all of it from 4
+        # on: the frames of the later gesture's lift (5-5.5), past the keyframes
+        # around the changed track, change too (24° off)
+        [("support_left", 10, 0.0, 1.0), ("leg_left", 14, 1.5, 1.0)]
+        + [("support_right", 12, 1.5, 1.0), ("leg_right", 2, 3.0, 1.0)]
+        + [("support_left", 13, 3.0, 1.0), ("leg_left", 11, 5.0, 1.0)]
+        + [("support_right", 15, 5.0, 1.0), ("support_left", 13, 6.5, 0.5)]
+        + [("leg_left", 20, 7.0, 0.5), ("support_right", 12, 7.0, 0.5)],
+        ("leg_left", 14, 3.5, 0.5),
+        id="a leg lifted through another's lift",
+    ),
+    pytest.param(
+        # the plan changes from beat 3.5 on; a foot's roll looks at the plan
+        # around it (solve.roll_reach: 0.15 s) and the right foot, in the air
+        # before 3.5, rolled toward the new plan: 0.01° off at 3.33-3.4
+        [("support_left", 19, 0.0, 1.0), ("support_right", 38, 0.0, 1.0)]
+        + [("leg_right", 20, 2.0, 1.0), ("support_left", 1, 2.0, 1.0)]
+        + [("support_left", 1, 3.5, 1.0), ("support_right", 42, 3.5, 1.0)]
+        + [("support_right", 38, 4.5, 1.0), ("support_left", 19, 6.0, 0.5)],
+        ("support_left", 13, 5.0, 0.5),
+        id="a foot rolling toward a changed plan",
+    ),
+    pytest.param(
+        # refinement split the lower leg's move from beat 1 into thirds; a leg
+        # gesture added at 1.25 is a new key inside that stretch, and a full
+        # solve splits 1-1.25 into thirds instead: the old splits at 1.11 and
+        # 1.22 were kept (outside the changed window), and the frames between
+        # them were not posed again (the left thigh 1.9° off)
+        [("support_left", 4, 0.0, 0.5), ("lower_leg_left", 2, 1.0, 1.0)]
+        + [("support_right", 27, 1.0, 1.0), ("support_left", 27, 3.0, 1.0)]
+        + [("support_right", 18, 3.0, 1.0), ("lower_leg_right", 20, 4.0, 0.5)]
+        + [("support_left", 5, 4.0, 0.5)],
+        ("leg_right", 20, 1.25, 1.0),
+        id="a new key between refinement splits",
+    ),
+]
+
+
+@pytest.mark.parametrize(("rows", "added"), ADDED)
+def test_movements_added_and_taken_away_found_by_fuzzing_equal_a_full_solve(rows, added):
+    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in rows])
+    session = LiveSession(score)
+    for edit in (lambda: score.add(Movement(*added)), lambda: score.remove(Movement(*added))):
+        edit()
+        session.update()
+        assert_same_motion(session.motion, score_to_motion(score))
