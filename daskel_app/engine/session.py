@@ -523,14 +523,7 @@ class LiveSession:
             return min(frame_lo, wide[0]), max(frame_hi, wide[1])
         sel = slice(first, last + 1)
         beats = self._beats[sel]
-        changed = np.zeros(beats.size, dtype=bool)
-        for s in SIDES:
-            w, began = leg_gesture_runs(score, s, beats, self._plan)
-            pair = (self._twists[f"leg_{s}"], self._twists[f"lower_leg_{s}"])
-            twists = leg_twists(pair, beats, w, began)
-            changed |= (w != self._legs.weights[s][sel]) | np.any(
-                twists != self._legs.twists[s][sel], axis=1
-            )
+        changed = self._legs_differ(sel)
         if not np.any(changed):
             return frame_lo, frame_hi
         at = np.flatnonzero(changed)
@@ -546,6 +539,15 @@ class LiveSession:
         lifting twists with the plan as it is now are not those kept (−inf if
         none)."""
         sel = slice(self._frame_range(b, b)[1], self._frame_range(b, reach)[1] + 1)
+        changed = self._legs_differ(sel)
+        return (
+            float(self._beats[sel][np.flatnonzero(changed)[-1]]) if np.any(changed) else -math.inf
+        )
+
+    def _legs_differ(self, sel: slice) -> np.ndarray:
+        """Per frame of `sel` `(n,)`, whether either leg's gesture weight or
+        lifting twists, from the score and the plan as they are now, are not
+        those kept."""
         beats = self._beats[sel]
         changed = np.zeros(beats.size, dtype=bool)
         for s in SIDES:
@@ -554,7 +556,7 @@ class LiveSession:
             changed |= (w != self._legs.weights[s][sel]) | np.any(
                 leg_twists(pair, beats, w, began) != self._legs.twists[s][sel], axis=1
             )
-        return float(beats[np.flatnonzero(changed)[-1]]) if np.any(changed) else -math.inf
+        return changed
 
     def _known_poses(
         self, old: Keyframes, groups: set[str], ready: np.ndarray, ready_rows: np.ndarray
