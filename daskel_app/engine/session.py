@@ -276,10 +276,11 @@ class LiveSession:
             lo, hi = min(lo, a, c), max(hi, b, d)
             if name.startswith(("leg_", "lower_leg_")):
                 reach = _lift_reach(score, self._plan, name.rsplit("_", 1)[1])
-                if a <= b:
+                if a <= b and not _codes_only(changes):
                     # the leg's weight (solve.leg_gesture_runs) changes up to where
                     # the next gesture has lifted it, or the support it weighs to
-                    # has brought it down
+                    # has brought it down (unless only codes changed: the weight
+                    # is the symbols' timing alone)
                     leg_hi = max(leg_hi, b + reach)
                 if c <= d:
                     # a lift or lowering that began while the twist changed turns
@@ -800,6 +801,18 @@ def _lift_reach(score: Score, plan: FootstepPlan, side: str) -> float:
     swings = (seg["t1"] - seg["t0"])[seg["kind"] == SWING_KIND]
     lift = 2 * LIFT_BEATS + 2 * float(swings.max(initial=0.0))
     return max([lift, *(0.4 * m.duration for m in supports)])
+
+
+def _codes_only(changes: list[ScoreChange]) -> bool:
+    """True if every change is a new code of a movement that keeps its part,
+    start and duration."""
+    return all(
+        c.removed is not None
+        and c.added is not None
+        and (c.removed.part, c.removed.start, c.removed.duration)
+        == (c.added.part, c.added.start, c.added.duration)
+        for c in changes
+    )
 
 
 def _swings_lifting_off(plan: FootstepPlan, a: float, b: float) -> float:
