@@ -874,28 +874,7 @@ class _Planner:
         }
         centre = 0.5 * (balls["left"] + balls["right"])
         for m in turns:
-            s = m.part.rsplit("_", 1)[1]
-            start = self.feet[s]
-            arm = start - centre  # the floor point under the ankle, from the turning point
-            end = centre + _yaw_apply(delta, arm)
-            self._foot(
-                s,
-                FootSegment(
-                    a,
-                    b,
-                    "pivot",
-                    start,
-                    end,
-                    self.foot_yaw[s],
-                    self.foot_yaw[s] + delta,
-                    self.releve[s],
-                    self.releve[s],
-                    0.0,
-                    arm,
-                ),
-            )
-            self.feet[s] = end
-            self.foot_yaw[s] += delta
+            self._turn_foot_about(m.part.rsplit("_", 1)[1], a, b, centre, delta)
         self.facing += delta
         self.centre = centre + _yaw_apply(delta, self.centre - centre)
         for m in turns:
@@ -909,20 +888,16 @@ class _Planner:
         self._pelvis_key(b)
         self._facing_key(b)
 
-    def _pivot(self, m: Movement) -> None:
-        s = m.part.rsplit("_", 1)[1]
-        o = "right" if s == "left" else "left"
-        a, b = m.start, m.end
-        for x in (s, o):  # a foot still in the air since a running step comes down first
-            if x in self.aloft:
-                self._come_down(x, a)
-        delta = -math.radians(turn_degrees(m.code))
-        # the foot turns on its ball: the floor point under the ankle goes round
-        # it (the ball does not slide); `bow` holds that point's arm from the ball
+    def _turn_foot_about(
+        self, s: str, a: float, b: float, point: np.ndarray, delta: float
+    ) -> np.ndarray:
+        """Foot `s`, on the floor, turns by `delta` radians from beat a to b about
+        `point` on the floor (its ball, or the point between both balls): the
+        floor point under its ankle goes round it (a 'pivot' segment, whose bow
+        holds that point's arm from `point`). Returns where that point ends."""
         start = self.feet[s]
-        ball = start + _yaw_apply(self.foot_yaw[s], self._ball_offset(s))
-        arm = start - ball
-        pivot = ball + _yaw_apply(delta, arm)
+        arm = start - point
+        end = point + _yaw_apply(delta, arm)
         self._foot(
             s,
             FootSegment(
@@ -930,7 +905,7 @@ class _Planner:
                 b,
                 "pivot",
                 start,
-                pivot,
+                end,
                 self.foot_yaw[s],
                 self.foot_yaw[s] + delta,
                 self.releve[s],
@@ -939,7 +914,21 @@ class _Planner:
                 arm,
             ),
         )
-        self.feet[s] = pivot
+        self.feet[s] = end
+        self.foot_yaw[s] += delta
+        return end
+
+    def _pivot(self, m: Movement) -> None:
+        s = m.part.rsplit("_", 1)[1]
+        o = "right" if s == "left" else "left"
+        a, b = m.start, m.end
+        for x in (s, o):  # a foot still in the air since a running step comes down first
+            if x in self.aloft:
+                self._come_down(x, a)
+        delta = -math.radians(turn_degrees(m.code))
+        # the foot turns on its ball (the ball does not slide)
+        ball = self.feet[s] + _yaw_apply(self.foot_yaw[s], self._ball_offset(s))
+        pivot = self._turn_foot_about(s, a, b, ball, delta)
         self.facing += delta
         # the free foot travels round with the body, off the floor, about the same
         # ball, and closes beside the pivot foot (along a straight line it stayed
@@ -966,7 +955,6 @@ class _Planner:
         )
         self.feet[o] = closed
         self.foot_yaw[o] += delta
-        self.foot_yaw[s] += delta
         self.centre = pivot - _yaw_apply(self.facing, self.lateral[s])
         self.weight = frozenset([s])
         ground = self.centre + PELVIS_SWAY * _yaw_apply(self.facing, self.lateral[s])
