@@ -334,6 +334,31 @@ def test_slerp_of_all_joints_at_once_is_scipys_slerp_of_each():
         np.testing.assert_allclose(got[:, j], want, atol=1e-15)
 
 
+@pytest.mark.parametrize("axis", [(0.0, 0.0, 1.0), (0.6, -0.8, 0.0), (-1.0, 2.0, 2.0)])
+def test_a_half_turn_between_keys_goes_one_way_however_the_keys_were_rounded(axis):
+    """Keys a half turn apart have two shortest ways round. Which one scipy's
+    rotation vector takes hangs on the sign of a zero. Keys 1e-15 apart (a live
+    session's and a full solve's) must still slerp the same way: one way, and
+    at a quarter of the way a quarter turn from both keys."""
+    from daskel_app.engine.laban2skel.solve import slerp_joints
+
+    start = Rotation.from_rotvec([0.3, -0.2, 0.5])
+    axis = np.array(axis) / np.linalg.norm(axis)
+    end = start * Rotation.from_rotvec(math.pi * axis)
+    keys = np.array([0.0, 1.0])
+    got = []
+    for noise in (-1e-15, 0.0, 1e-15):
+        quats = np.stack([start.as_quat(), end.as_quat()])
+        quats[1, 3] += noise  # the relative rotation's w: a zero of either sign
+        got.append(slerp_joints(keys, quats[:, None], np.array([0.25, 0.5, 1.0]))[:, 0])
+    for other in got[1:]:
+        dot = np.abs(np.sum(got[0] * other, axis=-1))
+        assert np.all(dot > 1 - 1e-12)
+    quarter = Rotation.from_quat(got[0][0])
+    assert (start.inv() * quarter).magnitude() == pytest.approx(math.pi / 4, abs=1e-9)
+    assert (end.inv() * Rotation.from_quat(got[0][2])).magnitude() < 1e-9
+
+
 def test_directions_of_several_parts_at_once_are_those_of_each():
     from daskel_app.engine.laban2skel.tracks import (
         build_tracks,

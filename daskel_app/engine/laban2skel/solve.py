@@ -561,7 +561,7 @@ def slerp_joints(key_beats: np.ndarray, quats: np.ndarray, beats: np.ndarray) ->
     while a worker solves."""
     n_keys, n_joints = quats.shape[:2]
     rots = Rotation.from_quat(quats[:-1].reshape(-1, 4))
-    rotvecs = (rots.inv() * Rotation.from_quat(quats[1:].reshape(-1, 4))).as_rotvec()
+    rotvecs = _way_round((rots.inv() * Rotation.from_quat(quats[1:].reshape(-1, 4))).as_rotvec())
     ind = np.searchsorted(key_beats, beats) - 1
     ind[beats == key_beats[0]] = 0
     if np.any((ind < 0) | (ind > n_keys - 2)):
@@ -573,6 +573,32 @@ def slerp_joints(key_beats: np.ndarray, quats: np.ndarray, beats: np.ndarray) ->
         rows = (ind[a:b, None] * n_joints + np.arange(n_joints)).ravel()
         step = Rotation.from_rotvec(rotvecs[rows] * np.repeat(alpha[a:b], n_joints)[:, None])
         out[a:b] = (rots[rows] * step).as_quat().reshape(b - a, n_joints, 4)
+    return out
+
+
+HALF_TURN_TIE = 1e-7  # radians: turns this close to a half turn go either way alike
+
+
+def _way_round(rotvecs: np.ndarray) -> np.ndarray:
+    """The rotation vectors `(n, 3)` with each (near) half turn going one fixed
+    way round: its axis's first component over 1e-6 in size is positive.
+
+    A half turn has two shortest ways round, and which of them scipy's
+    `as_rotvec` gives depends on the sign of a number that is zero but for
+    rounding: keys solved 1e-15 apart (the live session's, a full solve's) then
+    slerped opposite ways and met again only at the next key. Within
+    HALF_TURN_TIE of a half turn the way is the one the axis itself picks."""
+    angle = norm(rotvecs)
+    tie = np.flatnonzero(np.abs(angle - math.pi) < HALF_TURN_TIE)
+    if tie.size == 0:
+        return rotvecs
+    axes = rotvecs[tie] / angle[tie, None]
+    first = np.argmax(np.abs(axes) > 1e-6, axis=1)
+    flip = axes[np.arange(tie.size), first] < 0
+    # a turn by θ about a is one by 2π − θ about −a: the same end, the other way
+    turn = np.where(flip, angle[tie] - 2 * math.pi, angle[tie])
+    out = rotvecs.copy()
+    out[tie] = axes * turn[:, None]
     return out
 
 
