@@ -85,6 +85,7 @@ from daskel_app.engine.laban2skel.tracks import (
     dependent_parts,
 )
 from daskel_app.notation.score import Score, ScoreChange
+from daskel_app.notation.symbols import is_turn
 from daskel_app.skeleton.motion import Motion, Skeleton
 
 _SAME = 1e-12
@@ -258,7 +259,7 @@ class LiveSession:
             return self._motion
         parts = set().union(*(c.parts for c in changes))
         lo, hi = math.inf, -math.inf
-        touched = sorted(set().union(*(dependent_parts(p) for p in _track_parts(changes))))
+        touched = sorted(_touched_tracks(changes))
         groups = set().union(*(PART_GROUPS[name] for name in touched))
         leg_hi = -math.inf  # the last beat a changed leg track reaches
         for name in touched:
@@ -740,6 +741,30 @@ def _track_parts(changes: list[ScoreChange]) -> set[str]:
             if not (p.startswith("support_") and same_start):
                 out.add(p)
     return out
+
+
+def _touched_tracks(changes: list[ScoreChange]) -> set[str]:
+    """The gesture tracks the changes can change: those of the parts changed
+    (`_track_parts`) and of the parts depending on them (`dependent_parts`).
+    A change that keeps a movement's part, timing and kind (a direction or a
+    turn) changes its own part's track alone: the parts below depend on its
+    timing and kind only (its symbol brings them back to following,
+    tracks.build_track)."""
+    out: set[str] = set()
+    for c in changes:
+        for p in _track_parts([c]):
+            out |= dependent_parts(p) & {p} if _same_timing_and_kind(c) else dependent_parts(p)
+    return out
+
+
+def _same_timing_and_kind(change: ScoreChange) -> bool:
+    a, b = change.removed, change.added
+    return (
+        a is not None
+        and b is not None
+        and (a.part, a.start, a.duration) == (b.part, b.start, b.duration)
+        and is_turn(a.code) == is_turn(b.code)
+    )
 
 
 def _open_leg_gesture(score: Score, change: ScoreChange) -> float:

@@ -15,7 +15,7 @@ from daskel_app.errors import ScoreError
 from daskel_app.notation.formats import load_score
 from daskel_app.notation.parts import PART_NAMES
 from daskel_app.notation.score import Movement, Score
-from daskel_app.notation.symbols import ALL_CODES
+from daskel_app.notation.symbols import ALL_CODES, is_turn
 
 SCORES = Path(__file__).parents[2] / "scores"
 
@@ -567,3 +567,59 @@ def test_movements_added_and_taken_away_found_by_fuzzing_equal_a_full_solve(rows
         edit()
         session.update()
         assert_same_motion(session.motion, score_to_motion(score))
+
+
+ARMS = [
+    ("support_left", 19, 0.0, 1.0),
+    ("lower_arm_right", 2, 0.0, 1.5),
+    ("upper_arm_right", 36, 0.5, 1.0),
+    ("hand_left", 38, 0.5, 1.5),
+    ("support_right", 1, 1.0, 2.0),
+    ("lower_arm_left", 19, 1.0, 1.5),
+    ("hand_right", 35, 1.0, 0.5),
+    ("upper_arm_right", 24, 2.0, 0.5),
+    ("hand_left", 36, 2.0, 0.5),
+    ("lower_arm_left", 7, 2.5, 1.0),
+    ("lower_arm_right", 10, 2.5, 0.5),
+    ("lower_arm_right", 9, 3.0, 1.5),
+    ("upper_arm_right", 19, 3.5, 1.5),
+    ("hand_left", 15, 3.5, 0.5),
+    ("lower_arm_left", 1, 4.5, 1.5),
+    ("lower_arm_right", 46, 4.5, 0.5),
+    ("lower_arm_right", 14, 5.5, 0.5),
+    ("lower_arm_right", 34, 6.0, 1.5),
+    ("hand_left", 45, 6.0, 1.0),
+]
+
+
+def test_arm_keys_a_half_turn_apart_slerp_as_in_a_full_solve():
+    """Found by fuzzing the arms: after this removal the right upper arm's
+    keys at beats 5.625 and 5.75 are a half turn apart. The session's keys and
+    a full solve's were 1e-15 apart and slerped opposite ways, 144° apart at
+    the frames between."""
+    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in ARMS])
+    session = LiveSession(score)
+    score.remove(Movement("upper_arm_right", 24, 2.0, 0.5))
+    session.update()
+    assert_same_motion(session.motion, score_to_motion(score))
+
+
+@pytest.mark.parametrize(
+    ("part", "code"),
+    [("upper_arm_right", 8), ("upper_arm_right", 41), ("lower_arm_right", 42), ("body", 22)],
+)
+def test_a_new_code_of_the_same_kind_rebuilds_only_its_own_track(part, code):
+    """A direction changed to a direction (a turn to a turn), at the same
+    beats, leaves the tracks of the parts below as they were: they follow again
+    where its symbol is, whatever its code. The session rebuilds only its own
+    part's track, and still equals a full solve."""
+    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in ARMS])
+    score.add(Movement("body", 2, 6.0, 1.0))
+    session = LiveSession(score)
+    old = [m for m in score.for_part(part) if is_turn(m.code) == is_turn(code)][0]
+    before = {n: session._directions[n] for n in session._directions}
+    score.change_code(old, code)
+    session.update()
+    assert_same_motion(session.motion, score_to_motion(score))
+    rebuilt = {n for n in before if session._directions[n] is not before[n]}
+    assert rebuilt == {part}
