@@ -22,6 +22,7 @@ from daskel_app.engine.skel2laban import motion_to_score
 from daskel_app.engine.skel2laban.articulated import twist_dragged
 from daskel_app.notation.formats import load_score
 from daskel_app.notation.parts import part
+from daskel_app.notation.score import Movement, Score
 from daskel_app.notation.symbols import is_turn
 from daskel_app.skeleton.dancer import default_skeleton, map_parts
 
@@ -309,3 +310,47 @@ def test_the_unit_body_score_keeps_hands_above_the_floor_and_its_neck_from_flipp
         r = Rotation.from_quat(motion.rotations[:, j])
         step = np.degrees((r[:-1].inv() * r[1:]).magnitude())
         assert step.max() < 60.0, (motion.joint_names[j], step.max())
+
+
+def _reachable_lower_arm_codes(held: int | None, side: str) -> list[tuple[int | None, int]]:
+    """The lower arm codes whose direction an elbow can bend to from the upper
+    arm `held` (None: hanging): within MAX_BEND of it (straight up from a
+    hanging arm is not)."""
+    upper = part(f"upper_arm_{side}")
+    line = np.array(upper.neutral if held is None else upper.target_vector(held), dtype=float)
+    lower = part(f"lower_arm_{side}")
+    return [
+        (held, code)
+        for code in range(1, 28)
+        if math.acos(np.clip(line @ lower.target_vector(code), -1, 1)) < MAX_BEND - 1e-6
+    ]
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+@pytest.mark.parametrize("held", [None, "out"])
+def test_an_upper_arm_turns_as_the_elbow_bends_not_at_once(side, held):
+    """A lower arm bending from straight to a direction whose bend plane needs
+    the upper arm turned about its line (a forearm back, from a hanging arm or
+    one held out to the side, needs it turned half round) turns it as the elbow
+    bends: spread over the movement, at no frame faster than 1.1 × its whole
+    turn over the movement's duration. It turned at once, up to 54° a frame at
+    60 fps."""
+    code_out = 13 if side == "right" else 17  # the arm's own side
+    upper_joint = "RightArm" if side == "right" else "LeftArm"
+    fps, bpm = 60, 120
+    worst = []
+    for held_code, code in _reachable_lower_arm_codes(None if held is None else code_out, side):
+        moves = [Movement("support_left", 1, 0.0, 1.0)]
+        if held_code is not None:
+            moves.append(Movement(f"upper_arm_{side}", held_code, 0.0, 1.0))
+        moves.append(Movement(f"lower_arm_{side}", code, 1.0, 1.0))
+        motion = score_to_motion(Score(tempo_bpm=bpm, movements=moves), fps=fps)
+        q = Rotation.from_quat(motion.rotations[:, motion.skeleton.names.index(upper_joint)])
+        beats = np.arange(motion.frame_count) / fps * bpm / 60
+        first, last = np.searchsorted(beats, [1.0 - 1e-9, 2.0 - 1e-9])
+        whole = (q[first].inv() * q[last]).magnitude()
+        steps = (q[first:last].inv() * q[first + 1 : last + 1]).magnitude()
+        allowed = 1.1 * whole / (last - first)
+        if steps.max() > allowed + 1e-9:
+            worst.append((code, round(math.degrees(steps.max()), 1)))
+    assert worst == []

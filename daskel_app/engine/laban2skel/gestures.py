@@ -361,6 +361,9 @@ def upper_swing(
 # A hinge that must turn (nearly) half round from rest turns this much short of
 # it, outward (`_half_turn_out`)
 HALF_TURN_SHORT = math.radians(1.0)
+# radians: a hinge turn this close to half a turn is half a turn, either way
+# alike but for rounding (`_half_turn_way`)
+HALF_TURN_TIE = 1e-6
 
 
 def outward_turn(rest_upper: np.ndarray, front: np.ndarray, up: np.ndarray) -> np.ndarray:
@@ -389,6 +392,30 @@ def _half_turn_out(phi: np.ndarray, outward: np.ndarray) -> np.ndarray:
     out = phi * outward
     near = (np.abs(out) > np.pi - HALF_TURN_SHORT) & (outward != 0)
     return np.where(near, outward * (np.pi - HALF_TURN_SHORT), phi)
+
+
+def _half_turn_way(
+    phi: np.ndarray, upper: np.ndarray, lower: np.ndarray, toward: np.ndarray
+) -> np.ndarray:
+    """`phi` `(n,)`, with each (near) half turn about `upper` taken the way
+    that swings `lower` halfway through the side nearer `toward` `(n, 3)`.
+
+    Half a turn either way is the same pose, and which way `signed_angle`
+    gives is rounding's choice; a share of it (`solve_limb`'s hinge_share)
+    is not. An arm out to the side whose forearm turns back goes by up, a
+    hanging one's by its own side, not through the body."""
+    half = np.abs(phi) > np.pi - HALF_TURN_TIE
+    if not np.any(half):
+        return phi
+    rows = np.flatnonzero(half)
+    # halfway the positive way: lower turned by −π/2 about upper (the taken
+    # share minus phi); the negative way: by +π/2
+    quarter = axis_angle_matrix(upper[rows], np.full(rows.size, -np.pi / 2))
+    plus = dot(apply(quarter, lower[rows]), toward[rows])
+    minus = dot(apply(transpose(quarter), lower[rows]), toward[rows])
+    out = phi.copy()
+    out[rows] = np.where(plus >= minus, 1.0, -1.0) * np.abs(phi[rows])
+    return out
 
 
 def _twist_matrix(axis: np.ndarray, angle: np.ndarray | None) -> np.ndarray | None:
@@ -492,6 +519,7 @@ def solve_limb(
     end_twist: np.ndarray | None = None,
     end_limit: float | None = MAX_WRIST,
     end_world: np.ndarray | None = None,
+    hinge_share: np.ndarray | None = None,
 ) -> LimbPose:
     """Rotations of a limb whose segments point along world directions.
 
@@ -508,6 +536,15 @@ def solve_limb(
     `limb.twist_limit` (reach_within_twist), except with `end_world`: a limb
     whose end is pinned is placed by the IK, which keeps its knee toward its
     pole, and moving its upper segment would move the pinned end.
+
+    hinge_share: `(n,)` 0–1, how much of the turn about the upper segment's
+    line that its bend plane asks for the limb takes (None: all of it); the
+    lower segment turns round that line with the rest, onto the plane taken.
+    A lower segment leaving its limb's line (an elbow bending from straight)
+    has a bend plane from its first frame, however little it bends, and one
+    needing the upper arm turned half round turned it so in that frame: a
+    share growing with the bend's progress (`1 −` the track's following
+    weight) turns it as the elbow bends, and fully at the symbol's end.
     """
     n = upper.shape[0]
     upper = normalize(upper)
@@ -554,6 +591,12 @@ def solve_limb(
         phi = np.clip(phi, -limit, limit)
     if front is not None:
         phi = _half_turn_out(phi, outward_turn(rest_upper, front, up))
+    if hinge_share is not None:
+        phi = _half_turn_way(phi, upper, lower, up + rest_upper)
+        # the plane turned by only a share of phi, and the lower segment with it
+        taken = phi * np.clip(hinge_share, 0.0, 1.0)
+        lower = apply(axis_angle_matrix(upper, taken - phi), lower)
+        phi = taken
     twist_u = phi if upper_twist is None else phi - upper_twist
     root_world = s @ parent_world
     turn = _twist_matrix(upper, twist_u)

@@ -140,6 +140,14 @@ def group_joints(rig: Rig, group: str) -> list[int]:
     return [leg.root, leg.middle]
 
 
+def _hinge_share(following: np.ndarray) -> np.ndarray:
+    """solve_limb's hinge_share for a lower arm following its limb by `following`
+    `(n,)`: the bend's progress while it leaves the limb's line or comes back
+    to it, and all of the turn where it only follows (its bend plane then is
+    the one the hand's wrist limit pulls it to, if any)."""
+    return np.where(following >= 1.0 - 1e-12, 1.0, 1.0 - following)
+
+
 def solve_gesture_poses(
     rig: Rig,
     directions: dict[str, DirectionTrack],
@@ -168,6 +176,8 @@ def solve_gesture_poses(
     def tw(name: str) -> np.ndarray:
         return evaluate_twist(twists[name], beats)
 
+    following: dict[str, np.ndarray] = {}  # how much each part follows its limb
+
     def directions_of(requests: dict[str, np.ndarray | None]) -> dict[str, np.ndarray]:
         """The directions of several parts at once; a part following its limb
         (weight 1) is NaN, for solve_limb to bend it about its natural hinge
@@ -179,6 +189,7 @@ def solve_gesture_poses(
             if requests[name] is not None and name != "head":
                 d = np.where(weight[:, None] >= 1.0 - 1e-12, np.nan, d)
             out[name] = d
+            following[name] = weight
         return out
 
     arms = [s for s in SIDES if f"arm_{s}" in groups]
@@ -228,6 +239,7 @@ def solve_gesture_poses(
             upper_twist=np.concatenate([tw(f"upper_arm_{s}") for s in arms]),
             lower_twist=np.concatenate([tw(f"lower_arm_{s}") for s in arms]),
             end_twist=np.concatenate([tw(f"hand_{s}") for s in arms]),
+            hinge_share=np.concatenate([_hinge_share(following[f"lower_arm_{s}"]) for s in arms]),
         )
         for i, arm in enumerate(limbs):
             rows = slice(i * k, (i + 1) * k)
