@@ -391,6 +391,54 @@ def test_an_arm_swinging_from_forward_to_back_passes_its_side():
     np.testing.assert_allclose(quarter, [[math.sqrt(0.5), 0.0, math.sqrt(0.5)]], atol=1e-15)
 
 
+def _from_torso_line(points: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """Distances `(n,)` of points `(n, 3)` from the segments low–high `(n, 3)`."""
+    line = high - low
+    t = np.clip(np.sum((points - low) * line, axis=-1) / np.sum(line * line, axis=-1), 0, 1)
+    return np.linalg.norm(points - low - t[:, None] * line, axis=-1)
+
+
+@pytest.mark.parametrize("side", SIDES)
+def test_an_arm_moving_between_poses_clear_of_the_torso_goes_round_it(side):
+    """For every upper arm code, from hanging, from the arm's own side, from
+    forward and from back: where both poses keep the elbow and the wrist out of
+    the torso (the rig's capsule round the hips–neck line, which the twist
+    limit keeps arms out of too), the whole way between them does. Swung on
+    the great circle, a right arm from hanging to left high went through the
+    chest (2 cm from the spine's line), and one from forward to left-back low
+    through the belly."""
+    rig = Rig(default_skeleton())
+    radius = rig.arms[side].torso_radius
+    names = rig.skeleton.names
+    prefix = "Left" if side == "left" else "Right"
+    hips, neck = names.index("Hips"), names.index("Neck")
+    elbow, wrist = names.index(prefix + "ForeArm"), names.index(prefix + "Hand")
+    own_side = 17 if side == "left" else 13
+    fps, bpm = 60, 120
+    checked, through = 0, []
+    for start in (None, own_side, 11, 15):
+        for code in range(1, 28):
+            moves = [Movement("support_left", 1, 0.0, 1.0), Movement("support_right", 1, 0.0, 1.0)]
+            if start is not None:
+                moves.append(Movement(f"upper_arm_{side}", start, 0.0, 1.0))
+            moves.append(Movement(f"upper_arm_{side}", code, 1.0, 1.0))
+            motion = score_to_motion(Score(tempo_bpm=bpm, movements=moves), fps=fps)
+            p = motion.world_positions()
+            away = np.minimum(
+                _from_torso_line(p[:, elbow], p[:, hips], p[:, neck]),
+                _from_torso_line(p[:, wrist], p[:, hips], p[:, neck]),
+            )
+            beats = np.arange(motion.frame_count) / fps * bpm / 60
+            first, last = np.searchsorted(beats, [1.0 - 1e-9, 2.0 - 1e-9])
+            if min(away[first], away[last]) < radius:
+                continue  # a pose in the body (left for the right arm): the notation's
+            checked += 1
+            if away[first : last + 1].min() < radius:
+                through.append((start, code, round(float(away[first : last + 1].min()), 3)))
+    assert checked > 80
+    assert through == []
+
+
 def test_two_limbs_solved_in_one_batch_are_those_solved_apart():
     from daskel_app.engine.laban2skel.gestures import solve_limb, stack_limbs
 

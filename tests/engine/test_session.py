@@ -87,17 +87,21 @@ def test_random_edits_give_what_a_full_solve_gives(sequence):
 
 def test_a_gesture_edit_solves_only_its_neighbourhood():
     # a new direction for one arm symbol changes that symbol and the next, which
-    # starts from it: about two beats of the 44
+    # starts from it: about two beats of the 44; their keyframes are their ends
+    # and the waypoints of any far arc of theirs (three each, tracks.arc_midpoints)
     score = load_score(SCORES / "unit-upper_arm_left.daskel.json")
     session = LiveSession(score)
     total = session.motion.frame_count
-    m = score.for_part("upper_arm_left")[5]
+    column = score.for_part("upper_arm_left")
+    m, after = column[5], column[6]
     score.change_code(m, 2 if m.code != 2 else 3)
     session.update()
     report = session.last_report
+    far = session._directions["upper_arm_left"].far_segments()
+    arcs = int(np.sum((far[:, 0] >= m.start - 1e-9) & (far[:, 1] <= after.end + 1e-9)))
     assert not report.full
     assert 0 < report.frames_posed < total / 10
-    assert report.keyframes_solved <= 4
+    assert report.keyframes_solved <= 4 + 3 * arcs
     assert_same_motion(session.motion, score_to_motion(score))
 
 

@@ -19,7 +19,11 @@ Rules taken from DASKEL 4.3 and LabanDancer 3.3:
   until a new body symbol starts, which brings it back to being carried;
 - between distant directions (more than 100° apart) the part travels along
   an arc through a waypoint, and an arm that swings so far bends its elbow on
-  the way.
+  the way;
+- an upper arm whose way would run the arm through the torso or the head (a
+  right arm swung from hanging across to the left) goes round in front of
+  them (or behind), through a waypoint leaned that way, and bends its elbow
+  on the way too.
 """
 
 from __future__ import annotations
@@ -57,6 +61,20 @@ FOLLOWS = {
 # head is upright where unwritten, the part's own symbols alone).
 CARRIED = {"head": ("body",)}
 _ABOVE = FOLLOWS | CARRIED
+# The way round the body of an upper arm's arc (`_through_body`), in the body-
+# facing frame, in units of the shoulder joint's distance from the spine's line
+# (0.183 m on the default dancer): the torso and the head are a column round
+# that line, BODY_RADIUS wide (rig.TORSO_SHARE, the capsule the twist limit
+# keeps an arm out of), from BODY_BELOW under the shoulder (the hips) to
+# BODY_ABOVE over it (the top of the head); a straight arm is ARM_REACH long.
+BODY_RADIUS = 0.75
+BODY_BELOW = 2.2
+BODY_ABOVE = 1.6
+ARM_REACH = 3.0
+# toward the body's midline from each shoulder
+_INWARD = {"upper_arm_left": (-1.0, 0.0, 0.0), "upper_arm_right": (1.0, 0.0, 0.0)}
+# how far forward (or back) the waypoint of a way round the body leans from the bisector
+FRONT_LEAN = math.radians(50.0)
 # The waypoint of an arc between opposite directions.
 _VIA = {
     "upper_arm_left": (1.0, 0.0, 0.0),
@@ -95,15 +113,41 @@ class DirectionTrack:
 
     def far_segments(self) -> np.ndarray:
         """`(F, 2)` t0, t1 of the segments between directions more than
-        ARC_THRESHOLD apart (the far arcs)."""
+        ARC_THRESHOLD apart, or an upper arm's whose way runs through the body
+        (`_through_body`): the far arcs."""
         cached = getattr(self, "_far", None)
         if cached is None or cached[0] != len(self.segments):
             t0, t1, va, vb = self.arrays()
             # as _far, row by row (a following state, NaN, is never far)
             cos = va[:, 0] * vb[:, 0] + va[:, 1] * vb[:, 1] + va[:, 2] * vb[:, 2]
             far = cos < _COS_ARC
+            far |= self.round_body()[0]
             cached = (len(self.segments), np.column_stack([t0[far], t1[far]]).reshape(-1, 2))
             self._far = cached
+        return cached[1]
+
+    def round_body(self) -> tuple[np.ndarray, np.ndarray]:
+        """`(S,)` bool, the segments of an upper arm whose way runs through the
+        body (`_through_body`), and `(S, 3)` the waypoints they go round it by
+        (NaN rows for the others, and for every segment of any other part)."""
+        cached = getattr(self, "_round", None)
+        if cached is None or cached[0] != len(self.segments):
+            _, _, va, vb = self.arrays()
+            waypoints = np.full(va.shape, np.nan)
+            if self.part in _INWARD and va.size:
+                inward = np.broadcast_to(_inward(self.part), va.shape)
+                going = _through_body(va, vb, inward)
+                if np.any(going):
+                    waypoints[going] = _round_body(
+                        va[going],
+                        vb[going],
+                        np.broadcast_to(_via(self.part), (int(going.sum()), 3)),
+                        inward[going],
+                    )
+            else:
+                going = np.zeros(va.shape[0], dtype=bool)
+            cached = (len(self.segments), (going, waypoints))
+            self._round = cached
         return cached[1]
 
 
@@ -340,7 +384,8 @@ def evaluate_directions(
         va = np.where(a_follows[:, None], fol, va)
         vb = np.where(b_follows[:, None], fol, vb)
         weight = a_follows + (b_follows.astype(float) - a_follows) * frac
-        pending.append((k, track, va, vb, frac, weight, active, init, fol))
+        round_mid = track.round_body()[1][j]
+        pending.append((k, track, va, vb, frac, weight, active, init, fol, round_mid))
     if not pending:
         return out
     via = np.concatenate([np.tile(_via(p[1].part), (n, 1)) for p in pending])
@@ -349,8 +394,9 @@ def evaluate_directions(
         np.concatenate([p[3] for p in pending]),
         np.concatenate([p[4] for p in pending]),
         via,
+        np.concatenate([p[9] for p in pending]),
     )
-    for row, (k, _track, _va, _vb, _frac, weight, active, init, fol) in enumerate(pending):
+    for row, (k, _track, _va, _vb, _frac, weight, active, init, fol, _m) in enumerate(pending):
         path = paths[row * n : (row + 1) * n]
         if init is None:
             path = np.where(active[:, None], path, fol)
@@ -366,24 +412,114 @@ def _via(name: str) -> np.ndarray:
     return np.array(_VIA.get(name, (0.0, -1.0, 0.0)))
 
 
+def _inward(name: str) -> np.ndarray:
+    """Toward the body's midline from an upper arm's shoulder; zero for any
+    other part (whose arcs do not go round the body)."""
+    return np.array(_INWARD.get(name, (0.0, 0.0, 0.0)))
+
+
+_ALONG_ARM = np.linspace(0.0, ARM_REACH, 13)  # points along a straight arm, checked
+_ALONG_WAY = np.arange(1, 8) / 8.0  # points along a great circle, checked
+
+
+def in_body(d: np.ndarray, inward: np.ndarray) -> np.ndarray:
+    """`(n,)` bool: a straight arm along directions `d` `(n, 3)` from a
+    shoulder whose way to the body's midline is `inward` `(n, 3)` (zero: no
+    arm) reaches into the column of the torso and the head (BODY_RADIUS,
+    BODY_BELOW, BODY_ABOVE: the shoulder at the origin, the spine's line one
+    unit inward)."""
+    t = _ALONG_ARM[:, None]
+    across = 1.0 - t * (d * inward).sum(axis=-1)  # to the spine's line, inward
+    ahead = t * d[:, 2]  # forward
+    height = t * d[:, 1]
+    over = np.maximum(np.maximum(height - BODY_ABOVE, -BODY_BELOW - height), 0.0)
+    inside = np.any(across * across + ahead * ahead + over * over < BODY_RADIUS**2, axis=0)
+    return inside & np.any(inward != 0.0, axis=-1)
+
+
+def _through_body(a: np.ndarray, b: np.ndarray, inward: np.ndarray) -> np.ndarray:
+    """`(n,)` bool: the great circle from directions `a` to `b` `(n, 3)` runs
+    an upper arm (`inward`, see in_body) through the body somewhere between
+    its ends. Never for a following state (NaN), nor for opposite directions,
+    whose arc goes by the arm's own side."""
+    out = np.zeros(a.shape[0], dtype=bool)
+    rows = np.flatnonzero(
+        np.any(inward != 0.0, axis=-1)
+        & ~np.isnan(a).any(axis=-1)
+        & ~np.isnan(b).any(axis=-1)
+        & (norm(a + b) >= 0.2)
+    )
+    if rows.size == 0:
+        return out
+    k = _ALONG_WAY.size
+    a_r, b_r = np.repeat(a[rows], k, axis=0), np.repeat(b[rows], k, axis=0)
+    points = slerp_vectors(a_r, b_r, np.tile(_ALONG_WAY, rows.size))
+    inside = in_body(points, np.repeat(inward[rows], k, axis=0)).reshape(rows.size, k)
+    out[rows] = inside.any(axis=1)
+    return out
+
+
+def _round_body(a: np.ndarray, b: np.ndarray, via: np.ndarray, inward: np.ndarray) -> np.ndarray:
+    """Waypoints `(n, 3)` of upper arms' ways round the body from directions `a`
+    to `b` `(n, 3)` (see `_through_body`): the first of these whose two great
+    circles keep the arm out of the body (else the first): the bisector leaned
+    FRONT_LEAN from the plane across the body the way it leans (forward if
+    neither: their height and side kept), leaned the other way, and the arm's
+    own side `via` (a sweep from in front to behind the body, low across it,
+    goes round by the arm's own side)."""
+    mid = normalize(a + b)
+    flat = mid * np.array([1.0, 1.0, 0.0])
+    flat = np.where(norm(flat, keepdims=True) < 1e-6, [0.0, -1.0, 0.0], flat)
+    flat = normalize(flat) * math.cos(FRONT_LEAN)
+    way = np.where(mid[:, 2] < -1e-9, -1.0, 1.0)
+    lean = np.outer(way * math.sin(FRONT_LEAN), [0.0, 0.0, 1.0])
+    candidates = [normalize(flat + lean), normalize(flat - lean), normalize(via)]
+    out = candidates[0].copy()
+    todo = np.ones(a.shape[0], dtype=bool)
+    for w in candidates:
+        clear = todo & ~_through_body(a, w, inward) & ~_through_body(w, b, inward)
+        out[clear] = w[clear]
+        todo &= ~clear
+        if not np.any(todo):
+            break
+    return out
+
+
 def arc(name: str, a: np.ndarray, b: np.ndarray, frac: np.ndarray) -> np.ndarray:
     """Points along the path from directions `a` to `b` at fractions `frac` `(n,)`.
 
     A great circle, except between directions more than ARC_THRESHOLD apart,
     where the path goes through a waypoint (their bisector, or the part's
-    side when they are opposite)."""
-    return _arc_rows(a, b, frac, np.broadcast_to(_via(name), np.shape(a)))
+    side when they are opposite), and an upper arm's whose great circle runs
+    through the body, which goes round it through their bisector leaned
+    forward (backward, if that is behind the body)."""
+    a, b = np.atleast_2d(a), np.atleast_2d(b)
+    via = np.broadcast_to(_via(name), a.shape)
+    inward = np.broadcast_to(_inward(name), a.shape)
+    round_mid = np.full(a.shape, np.nan)
+    going = _through_body(a, b, inward)
+    if np.any(going):
+        round_mid[going] = _round_body(a[going], b[going], via[going], inward[going])
+    return _arc_rows(a, b, frac, via, round_mid)
 
 
-def _arc_rows(a: np.ndarray, b: np.ndarray, frac: np.ndarray, via: np.ndarray) -> np.ndarray:
-    """`arc` with the part's side `via` given per row `(n, 3)`: one great-circle
+def _arc_rows(
+    a: np.ndarray, b: np.ndarray, frac: np.ndarray, via: np.ndarray, round_mid: np.ndarray
+) -> np.ndarray:
+    """`arc` with the part's side `via` and the waypoints of ways round the
+    body `round_mid` (NaN rows: none) given per row `(n, 3)`: one great-circle
     interpolation for all rows (a far arc's row goes from its start to the
     waypoint, or from the waypoint to its end)."""
     angle = angle_between(a, b)
     far = angle > ARC_THRESHOLD
+    round_body = ~np.isnan(round_mid[:, 0])
+    far |= round_body
     if not np.any(far):
         return slerp_vectors(a, b, frac)
     mid = normalize(a[far] + b[far])
+    going_round = round_body[far]
+    if np.any(going_round):
+        mid[going_round] = round_mid[far][going_round]
     opposite = norm(a[far] + b[far]) < 0.2
     if np.any(opposite):
         # a waypoint perpendicular to a, as near as possible to the part's side
