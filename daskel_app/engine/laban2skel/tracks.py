@@ -135,17 +135,10 @@ class DirectionTrack:
             _, _, va, vb = self.arrays()
             waypoints = np.full(va.shape, np.nan)
             if self.part in _INWARD and va.size:
-                inward = np.broadcast_to(_inward(self.part), va.shape)
-                going = _through_body(va, vb, inward)
-                if np.any(going):
-                    waypoints[going] = _round_body(
-                        va[going],
-                        vb[going],
-                        np.broadcast_to(_via(self.part), (int(going.sum()), 3)),
-                        inward[going],
-                    )
-            else:
-                going = np.zeros(va.shape[0], dtype=bool)
+                # a score's segments share few pairs of states (codes): each pair
+                # is worked out once, and kept (a track is built again on an edit)
+                waypoints = _ways_round_body(self.part, np.hstack([va, vb]))
+            going = ~np.isnan(waypoints[:, 0])
             cached = (len(self.segments), (going, waypoints))
             self._round = cached
         return cached[1]
@@ -435,6 +428,35 @@ def in_body(d: np.ndarray, inward: np.ndarray) -> np.ndarray:
     over = np.maximum(np.maximum(height - BODY_ABOVE, -BODY_BELOW - height), 0.0)
     inside = np.any(across * across + ahead * ahead + over * over < BODY_RADIUS**2, axis=0)
     return inside & np.any(inward != 0.0, axis=-1)
+
+
+# per upper arm, each pair of states (from and to) its segments had, and the
+# waypoint round the body of each (NaN: none), worked out once per process
+_WAYS_ROUND: dict[str, tuple[dict[bytes, int], np.ndarray]] = {}
+
+
+def _ways_round_body(name: str, pairs: np.ndarray) -> np.ndarray:
+    """The waypoints `(n, 3)` round the body of an upper arm's segments from
+    `pairs[:, :3]` to `pairs[:, 3:]` (NaN rows: its way does not run through the
+    body, or a state follows)."""
+    index, table = _WAYS_ROUND.get(name, ({}, np.zeros((0, 3))))
+    pairs = np.ascontiguousarray(pairs, dtype=float)
+    keys = pairs.view(np.dtype((np.void, pairs.itemsize * 6))).ravel().tolist()
+    missing = list({key: i for i, key in enumerate(keys) if key not in index}.values())
+    if missing:
+        a, b = pairs[missing, :3], pairs[missing, 3:]
+        inward = np.broadcast_to(_inward(name), a.shape)
+        new = np.full(a.shape, np.nan)
+        going = _through_body(a, b, inward)
+        if np.any(going):
+            new[going] = _round_body(
+                a[going], b[going], np.broadcast_to(_via(name), a.shape)[going], inward[going]
+            )
+        for i in missing:
+            index[keys[i]] = len(index)
+        table = np.concatenate([table, new])
+        _WAYS_ROUND[name] = (index, table)
+    return table[[index[key] for key in keys]]
 
 
 def _through_body(a: np.ndarray, b: np.ndarray, inward: np.ndarray) -> np.ndarray:
