@@ -439,6 +439,27 @@ def test_an_arm_moving_between_poses_clear_of_the_torso_goes_round_it(side):
     assert through == []
 
 
+@pytest.mark.parametrize("name", ["upper_arm_left", "upper_arm_right"])
+def test_a_tracks_ways_round_the_body_are_those_arc_works_out_afresh(name):
+    """A track keeps the ways round the body of the pairs of codes it has met
+    (tracks._ways_round_body, for every track built after it): the directions
+    it gives are those `arc` works out from the two codes alone."""
+    from daskel_app.engine.laban2skel.tracks import arc, build_track, evaluate_direction
+
+    rng = np.random.default_rng(11)
+    codes = rng.integers(1, 28, size=40)
+    moves = [Movement(name, int(c), float(i), 1.0) for i, c in enumerate(codes)]
+    score = Score(tempo_bpm=120, movements=[Movement("support_left", 1, 0.0, 1.0), *moves])
+    for _ in range(2):  # the second time from what the first kept
+        track, _ = build_track(score, name)
+        beats = np.arange(1, 40) + 0.3
+        got, _ = evaluate_direction(track, beats)
+        p = part(name)
+        a = np.array([p.target_vector(int(c)) for c in codes[:-1]])
+        b = np.array([p.target_vector(int(c)) for c in codes[1:]])
+        np.testing.assert_allclose(got, arc(name, a, b, np.full(39, 0.3)), atol=1e-12)
+
+
 def test_two_limbs_solved_in_one_batch_are_those_solved_apart():
     from daskel_app.engine.laban2skel.gestures import solve_limb, stack_limbs
 

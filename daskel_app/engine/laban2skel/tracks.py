@@ -31,6 +31,7 @@ from __future__ import annotations
 import bisect
 import functools
 import math
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -432,13 +433,20 @@ def in_body(d: np.ndarray, inward: np.ndarray) -> np.ndarray:
 
 # per upper arm, each pair of states (from and to) its segments had, and the
 # waypoint round the body of each (NaN: none), worked out once per process
+# (the editor solves in a worker thread and on the GUI thread: one at a time here)
 _WAYS_ROUND: dict[str, tuple[dict[bytes, int], np.ndarray]] = {}
+_WAYS_ROUND_LOCK = threading.Lock()
 
 
 def _ways_round_body(name: str, pairs: np.ndarray) -> np.ndarray:
     """The waypoints `(n, 3)` round the body of an upper arm's segments from
     `pairs[:, :3]` to `pairs[:, 3:]` (NaN rows: its way does not run through the
     body, or a state follows)."""
+    with _WAYS_ROUND_LOCK:
+        return _ways_round_body_locked(name, pairs)
+
+
+def _ways_round_body_locked(name: str, pairs: np.ndarray) -> np.ndarray:
     index, table = _WAYS_ROUND.get(name, ({}, np.zeros((0, 3))))
     pairs = np.ascontiguousarray(pairs, dtype=float)
     keys = pairs.view(np.dtype((np.void, pairs.itemsize * 6))).ravel().tolist()
