@@ -275,6 +275,12 @@ class LiveSession:
                 _track_rows(new_twist),
             )
             lo, hi = min(lo, a, c), max(hi, b, d)
+            if name.startswith("upper_arm_") and a <= b:
+                # a lower arm blending between following and its own direction
+                # takes its hinge's turn near the one where the blend is all its
+                # own (solve._hinge_refs), which this arm's direction then sets
+                lower = self._directions[name.replace("upper_arm_", "lower_arm_")]
+                lo, hi = _blends_over(lower, a, b, lo, hi)
             if name.startswith(("leg_", "lower_leg_")):
                 reach = _lift_reach(score, self._plan, name.rsplit("_", 1)[1])
                 if a <= b and not _codes_only(changes):
@@ -741,6 +747,21 @@ def _track_parts(changes: list[ScoreChange]) -> set[str]:
             if not (p.startswith("support_") and same_start):
                 out.add(p)
     return out
+
+
+def _blends_over(
+    track: DirectionTrack, a: float, b: float, lo: float, hi: float
+) -> tuple[float, float]:
+    """[lo, hi] widened to the blends of `track` (segments from or to
+    following its limb) that reach into [a, b]."""
+    if not track.segments:
+        return lo, hi
+    t0, t1, va, vb = track.arrays()
+    blend = np.isnan(va[:, 0]) != np.isnan(vb[:, 0])
+    over = blend & (t0 <= b + 1e-9) & (t1 >= a - 1e-9)
+    if np.any(over):
+        lo, hi = min(lo, float(t0[over].min())), max(hi, float(t1[over].max()))
+    return lo, hi
 
 
 def _touched_tracks(changes: list[ScoreChange]) -> set[str]:

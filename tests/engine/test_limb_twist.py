@@ -354,3 +354,24 @@ def test_an_upper_arm_turns_as_the_elbow_bends_not_at_once(side, held):
         if steps.max() > allowed + 1e-9:
             worst.append((code, round(math.degrees(steps.max()), 1)))
     assert worst == []
+
+
+@pytest.mark.parametrize(("side", "up_to", "lower_to"), [("right", 5, 13), ("left", 7, 17)])
+def test_an_upper_arm_moving_while_its_elbow_bends_turns_without_a_jump(side, up_to, lower_to):
+    """The upper arm swings from forward low to side-back high while its forearm
+    leaves it for the side (mirrored for the left arm). The turn its bend plane
+    asks for passes half a turn on the way, as the share of it taken grows: a
+    share of −180° and then of +180° jumped 107° in a frame at 60 fps. Taken
+    within half a turn of the turn at the blend's end, it moves at most 10° a
+    frame."""
+    moves = [
+        Movement("support_left", 1, 0.0, 4.0),
+        Movement(f"upper_arm_{side}", 20, 0.0, 1.0),
+        Movement(f"upper_arm_{side}", up_to, 1.0, 2.0),
+        Movement(f"lower_arm_{side}", lower_to, 1.0, 2.0),
+    ]
+    motion = score_to_motion(Score(tempo_bpm=120, movements=moves), fps=60)
+    joint = motion.skeleton.names.index("RightArm" if side == "right" else "LeftArm")
+    q = Rotation.from_quat(motion.rotations[:, joint])
+    steps = np.degrees((q[:-1].inv() * q[1:]).magnitude())
+    assert steps.max() < 10.0

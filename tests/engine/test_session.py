@@ -627,3 +627,24 @@ def test_a_new_code_of_the_same_kind_rebuilds_only_its_own_track(part, code):
     assert_same_motion(session.motion, score_to_motion(score))
     rebuilt = {n for n in before if session._directions[n] is not before[n]}
     assert rebuilt == {part}
+
+
+def test_an_upper_arm_window_widens_to_the_lower_arm_blends_reaching_into_it():
+    """A lower arm blending between following and its own direction takes its
+    hinge's turn near the one at the blend's all-own end (solve._hinge_refs),
+    which the upper arm's direction there sets: an upper arm change over
+    [a, b] re-solves the whole of every such blend reaching into [a, b]."""
+    from daskel_app.engine.laban2skel.tracks import build_track
+    from daskel_app.engine.session import _blends_over
+
+    rows = [
+        ("support_left", 1, 0.0, 8.0),
+        ("lower_arm_right", 13, 1.0, 2.0),  # from following: a blend over [1, 3]
+        ("upper_arm_right", 2, 4.0, 1.0),  # brings it back to following: [4, 5]
+        ("lower_arm_right", 12, 6.0, 1.0),  # a blend over [6, 7]
+    ]
+    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in rows])
+    track, _ = build_track(score, "lower_arm_right")
+    assert _blends_over(track, 2.5, 2.6, 2.5, 2.6) == (1.0, 3.0)
+    assert _blends_over(track, 3.5, 3.9, 3.5, 3.9) == (3.5, 3.9)  # a hold: no blend
+    assert _blends_over(track, 2.9, 6.2, 2.9, 6.2) == (1.0, 7.0)

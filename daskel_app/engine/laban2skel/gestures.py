@@ -394,6 +394,55 @@ def _half_turn_out(phi: np.ndarray, outward: np.ndarray) -> np.ndarray:
     return np.where(near, outward * (np.pi - HALF_TURN_SHORT), phi)
 
 
+def _hinge_turn(
+    upper: np.ndarray,
+    lower: np.ndarray,
+    rest_upper: np.ndarray,
+    rest_hinge: np.ndarray,
+    front: np.ndarray | None,
+    up: np.ndarray,
+    limit: float | None,
+) -> np.ndarray:
+    """The turn `(n,)` about `upper` from its natural hinge to the bend plane
+    of `upper` and `lower` `(n, 3)`, as solve_limb takes it."""
+    s = upper_swing(rest_upper, upper, front, up)
+    natural_hinge = apply(s, rest_hinge)
+    plane = cross(upper, lower)
+    bent = norm(plane) > 1e-6
+    phi = np.where(bent, signed_angle(natural_hinge, normalize(plane), upper), 0.0)
+    if limit is not None:
+        phi = np.clip(phi, -limit, limit)
+    if front is not None:
+        phi = _half_turn_out(phi, outward_turn(rest_upper, front, up))
+    return phi
+
+
+def _near_ref(
+    phi: np.ndarray,
+    ref: tuple[np.ndarray, np.ndarray],
+    rest_upper: np.ndarray,
+    rest_hinge: np.ndarray,
+    front: np.ndarray | None,
+    up: np.ndarray,
+    limit: float | None,
+    toward: np.ndarray,
+) -> np.ndarray:
+    """`phi` `(n,)` plus whole turns, to within half a turn of the hinge turn
+    of the reference pose `ref` (upper and lower directions `(n, 3)`, NaN rows:
+    none, left as they are), taken in this row's parent frame."""
+    ref_upper, ref_lower = ref
+    rows = np.flatnonzero(~np.isnan(ref_upper[:, 0]) & ~np.isnan(ref_lower[:, 0]))
+    if rows.size == 0:
+        return phi
+    u, w = normalize(ref_upper[rows]), normalize(ref_lower[rows])
+    side = None if front is None else front[rows]
+    target = _hinge_turn(u, w, rest_upper[rows], rest_hinge[rows], side, up[rows], limit)
+    target = _half_turn_way(target, u, w, toward[rows])
+    out = phi.copy()
+    out[rows] = target + np.remainder(phi[rows] - target + np.pi, 2 * np.pi) - np.pi
+    return out
+
+
 def _half_turn_way(
     phi: np.ndarray, upper: np.ndarray, lower: np.ndarray, toward: np.ndarray
 ) -> np.ndarray:
@@ -520,6 +569,7 @@ def solve_limb(
     end_limit: float | None = MAX_WRIST,
     end_world: np.ndarray | None = None,
     hinge_share: np.ndarray | None = None,
+    hinge_ref: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> LimbPose:
     """Rotations of a limb whose segments point along world directions.
 
@@ -545,6 +595,11 @@ def solve_limb(
     needing the upper arm turned half round turned it so in that frame: a
     share growing with the bend's progress (`1 −` the track's following
     weight) turns it as the elbow bends, and fully at the symbol's end.
+    hinge_ref: `(n, 3)` upper and lower directions (NaN rows: none) of the
+    pose where the share is all (the blend's end): the turn is taken within
+    half a turn of that pose's, so that a turn passing half a turn while the
+    share grows (the upper segment moving too) does not jump a share of a
+    whole turn.
     """
     n = upper.shape[0]
     upper = normalize(upper)
@@ -592,7 +647,10 @@ def solve_limb(
     if front is not None:
         phi = _half_turn_out(phi, outward_turn(rest_upper, front, up))
     if hinge_share is not None:
-        phi = _half_turn_way(phi, upper, lower, up + rest_upper)
+        toward = up + rest_upper
+        phi = _half_turn_way(phi, upper, lower, toward)
+        if hinge_ref is not None:
+            phi = _near_ref(phi, hinge_ref, rest_upper, rest_hinge, front, up, limit, toward)
         # the plane turned by only a share of phi, and the lower segment with it
         taken = phi * np.clip(hinge_share, 0.0, 1.0)
         lower = apply(axis_angle_matrix(upper, taken - phi), lower)

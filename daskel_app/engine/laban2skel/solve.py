@@ -65,6 +65,7 @@ from daskel_app.engine.laban2skel.tracks import (
     TwistTrack,
     arc_bend,
     arc_midpoints,
+    blend_ends,
     build_tracks,
     build_twist_track,
     evaluate_directions,
@@ -146,6 +147,25 @@ def _hinge_share(following: np.ndarray) -> np.ndarray:
     to it, and all of the turn where it only follows (its bend plane then is
     the one the hand's wrist limit pulls it to, if any)."""
     return np.where(following >= 1.0 - 1e-12, 1.0, 1.0 - following)
+
+
+def _hinge_refs(
+    directions: dict[str, DirectionTrack], arms: list[str], beats: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """solve_limb's hinge_ref for the arms `arms` at `beats` (rows arm by arm):
+    where a lower arm blends between following and a direction of its own, the
+    upper and lower arm's directions where that blend is all its own."""
+    uppers, lowers = [], []
+    for s in arms:
+        at, lower = blend_ends(directions[f"lower_arm_{s}"], beats)
+        upper = np.full(lower.shape, np.nan)
+        rows = np.flatnonzero(~np.isnan(at))
+        if rows.size:
+            request = [(directions[f"upper_arm_{s}"], None)]
+            upper[rows] = evaluate_directions(request, at[rows])[0][0]
+        uppers.append(upper)
+        lowers.append(lower)
+    return np.concatenate(uppers), np.concatenate(lowers)
 
 
 def solve_gesture_poses(
@@ -240,6 +260,7 @@ def solve_gesture_poses(
             lower_twist=np.concatenate([tw(f"lower_arm_{s}") for s in arms]),
             end_twist=np.concatenate([tw(f"hand_{s}") for s in arms]),
             hinge_share=np.concatenate([_hinge_share(following[f"lower_arm_{s}"]) for s in arms]),
+            hinge_ref=_hinge_refs(directions, arms, beats),
         )
         for i, arm in enumerate(limbs):
             rows = slice(i * k, (i + 1) * k)

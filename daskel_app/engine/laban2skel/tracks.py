@@ -337,6 +337,28 @@ def evaluate_twist(track: TwistTrack, beats: np.ndarray) -> np.ndarray:
     return np.where(active, seg[j, 2] + (seg[j, 3] - seg[j, 2]) * frac, 0.0)
 
 
+def blend_ends(track: DirectionTrack, beats: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each beat `(n,)` within a blend between following the limb and a
+    direction of the part's own (a segment from or to 'follows'): the beat
+    `(n,)` where the blend is all the part's own, and that direction `(n, 3)`
+    (the segment's end, for one leaving the limb; its start, for one coming
+    back). NaN for any other beat."""
+    beats = np.asarray(beats, dtype=float)
+    at = np.full(beats.shape, np.nan)
+    own = np.full((beats.size, 3), np.nan)
+    if not track.segments:
+        return at, own
+    t0, t1, va, vb = track.arrays()
+    i = np.searchsorted(t0, beats, side="right") - 1
+    inside = (i >= 0) & (beats <= t1[np.clip(i, 0, None)])
+    j = np.clip(i, 0, None)
+    leaving = inside & np.isnan(va[j, 0]) & ~np.isnan(vb[j, 0])
+    coming = inside & ~np.isnan(va[j, 0]) & np.isnan(vb[j, 0])
+    at[leaving], own[leaving] = t1[j[leaving]], vb[j[leaving]]
+    at[coming], own[coming] = t0[j[coming]], va[j[coming]]
+    return at, own
+
+
 def evaluate_direction(
     track: DirectionTrack, beats: np.ndarray, follow: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
