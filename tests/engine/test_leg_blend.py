@@ -238,3 +238,32 @@ def test_a_changed_leg_twist_code_is_solved_again_in_a_live_session():
     assert not session.last_report.full
     assert_same_motion(session.motion, score_to_motion(score, fps=FPS))
     assert not np.allclose(before, session.motion.rotations)
+
+
+@pytest.mark.parametrize(
+    ("first", "second", "duration"), [(1, 6, 0.5), (6, 2, 1.0), (1, 2, 0.5), (24, 20, 0.5)]
+)
+def test_a_leg_gesture_after_a_support_of_that_leg_lifts_it_from_the_floor(first, second, duration):
+    """Between two gestures of the right leg, a support of it put it on the
+    floor: the second gesture's track starts from hanging (the leg's neutral),
+    not from where the first went. From place high to back high through a
+    support, the thigh swung from a pose near place high and turned 110° in a
+    frame at 60 fps; now it turns under 30°."""
+    from daskel_app.engine.laban2skel.tracks import build_track
+    from daskel_app.notation.parts import part
+
+    rows = [
+        ("support_left", 10, 0.0, 2.0),
+        ("leg_right", first, 0.0, 1.0),
+        ("support_right", 10, 2.0, 1.0),
+        ("support_left", 10, 3.0, 2.0),
+        ("leg_right", second, 3.5, duration),
+    ]
+    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in rows])
+    track, _ = build_track(score, "leg_right")
+    start, _, state, _ = track.segments[-1]
+    assert start == 3.5
+    np.testing.assert_array_equal(state, part("leg_right").neutral)
+    motion = score_to_motion(score, fps=60)
+    q = Rotation.from_quat(motion.rotations[:, motion.skeleton.names.index("RightUpLeg")])
+    assert np.degrees((q[:-1].inv() * q[1:]).magnitude()).max() < 30.0

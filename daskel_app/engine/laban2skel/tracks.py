@@ -225,6 +225,7 @@ def build_track(
     twist = build_twist_track(score, name, supports)
     segments = track.segments
     leg = name.startswith(("leg_", "lower_leg_"))  # effective_end, inline
+    last_start = -math.inf
     for m in score.for_part(name):
         if is_turn(m.code):
             continue
@@ -233,6 +234,12 @@ def build_track(
             i = bisect.bisect_right(supports, start)
             if i < len(supports) and supports[i] < end:
                 end = supports[i]
+            # a support of this leg since its last gesture put it on the floor:
+            # the next gesture lifts it from there (hanging, or following the
+            # thigh), not from where the last one went
+            if i > 0 and supports[i - 1] > last_start and supports[i - 1] < start:
+                state = initial
+            last_start = start
         if resets:
             # a reset to 'following' between the last symbol and this one
             state = _apply_resets(track, state, resets, until=start)
