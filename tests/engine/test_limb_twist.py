@@ -375,3 +375,25 @@ def test_an_upper_arm_moving_while_its_elbow_bends_turns_without_a_jump(side, up
     q = Rotation.from_quat(motion.rotations[:, joint])
     steps = np.degrees((q[:-1].inv() * q[1:]).magnitude())
     assert steps.max() < 10.0
+
+
+@pytest.mark.parametrize(("side", "from_code", "to_code"), [("right", 11, 14), ("left", 11, 16)])
+def test_a_lower_arm_written_where_its_upper_arm_goes_does_not_untwist_at_the_end(
+    side, from_code, to_code
+):
+    """Upper and lower arm both written to the same direction: the lower arm,
+    leaving its limb on an arc of its own, runs ahead of the upper one, so the
+    elbow bends the wrong way on the way. The turn of that bend plane was
+    taken, about half a turn, and dropped to none as the arm came straight at
+    the end (69° in a frame at 60 fps). A blend that ends straight takes none
+    of the turn: the upper arm moves under 10° a frame."""
+    moves = [
+        Movement("support_left", 1, 0.0, 4.0),
+        Movement(f"upper_arm_{side}", from_code, 0.0, 1.0),
+        Movement(f"upper_arm_{side}", to_code, 1.0, 2.0),
+        Movement(f"lower_arm_{side}", to_code, 1.0, 2.0),
+    ]
+    motion = score_to_motion(Score(tempo_bpm=120, movements=moves), fps=60)
+    joint = motion.skeleton.names.index("RightArm" if side == "right" else "LeftArm")
+    q = Rotation.from_quat(motion.rotations[:, joint])
+    assert np.degrees((q[:-1].inv() * q[1:]).magnitude()).max() < 10.0

@@ -426,21 +426,25 @@ def _near_ref(
     up: np.ndarray,
     limit: float | None,
     toward: np.ndarray,
-) -> np.ndarray:
+) -> tuple[np.ndarray, np.ndarray]:
     """`phi` `(n,)` plus whole turns, to within half a turn of the hinge turn
     of the reference pose `ref` (upper and lower directions `(n, 3)`, NaN rows:
-    none, left as they are), taken in this row's parent frame."""
+    none, left as they are), taken in this row's parent frame; and `(n,)` bool,
+    the rows whose reference pose is straight (it has no bend plane: a lower
+    arm written the way its upper arm goes)."""
     ref_upper, ref_lower = ref
+    straight = np.zeros(phi.shape, dtype=bool)
     rows = np.flatnonzero(~np.isnan(ref_upper[:, 0]) & ~np.isnan(ref_lower[:, 0]))
     if rows.size == 0:
-        return phi
+        return phi, straight
     u, w = normalize(ref_upper[rows]), normalize(ref_lower[rows])
     side = None if front is None else front[rows]
     target = _hinge_turn(u, w, rest_upper[rows], rest_hinge[rows], side, up[rows], limit)
     target = _half_turn_way(target, u, w, toward[rows])
     out = phi.copy()
     out[rows] = target + np.remainder(phi[rows] - target + np.pi, 2 * np.pi) - np.pi
-    return out
+    straight[rows] = norm(cross(u, w)) <= 1e-6
+    return out, straight
 
 
 def _half_turn_way(
@@ -649,10 +653,16 @@ def solve_limb(
     if hinge_share is not None:
         toward = up + rest_upper
         phi = _half_turn_way(phi, upper, lower, toward)
+        share = np.clip(hinge_share, 0.0, 1.0)
         if hinge_ref is not None:
-            phi = _near_ref(phi, hinge_ref, rest_upper, rest_hinge, front, up, limit, toward)
+            phi, straight = _near_ref(
+                phi, hinge_ref, rest_upper, rest_hinge, front, up, limit, toward
+            )
+            # a blend that ends straight takes none of the turn: its bend on the
+            # way (the lower arm running ahead of its limb) goes the hinge's way
+            share = np.where(straight, 0.0, share)
         # the plane turned by only a share of phi, and the lower segment with it
-        taken = phi * np.clip(hinge_share, 0.0, 1.0)
+        taken = phi * share
         lower = apply(axis_angle_matrix(upper, taken - phi), lower)
         phi = taken
     twist_u = phi if upper_twist is None else phi - upper_twist
