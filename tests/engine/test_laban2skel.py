@@ -460,6 +460,33 @@ def test_a_tracks_ways_round_the_body_are_those_arc_works_out_afresh(name):
         np.testing.assert_allclose(got, arc(name, a, b, np.full(39, 0.3)), atol=1e-12)
 
 
+@pytest.mark.parametrize("name", ["upper_arm_left", "upper_arm_right"])
+def test_an_arms_way_round_the_body_is_never_a_long_way_round(name):
+    """Between any two codes an upper arm's path is at most ROUND_MOST_MORE
+    (120°) longer than the great circle, and one whose great circle stays out
+    of the body is that great circle. A right arm's way from left-forward
+    middle to left-forward high (45° apart) went out by its right side, 255°;
+    left-forward middle to left middle 315°."""
+    from daskel_app.engine.laban2skel.tracks import ROUND_MOST_MORE, _inward, arc, in_body
+
+    p = part(name)
+    f = np.linspace(0.0, 1.0, 241)
+    longest = 0.0
+    for c1 in range(1, 28):
+        for c2 in range(1, 28):
+            a, b = p.target_vector(c1), p.target_vector(c2)
+            if c1 == c2 or a @ b < -0.9:  # opposite: by the arm's own side, as always
+                continue
+            path = arc(name, a, b, f)
+            travel = np.arccos(np.clip(np.sum(path[1:] * path[:-1], axis=-1), -1, 1)).sum()
+            direct = math.acos(float(np.clip(a @ b, -1, 1)))
+            longest = max(longest, travel - direct)
+            great = arc("body", a, b, f) if direct <= math.radians(100) else None
+            if great is not None and not in_body(great, np.tile(_inward(name), (f.size, 1))).any():
+                np.testing.assert_allclose(path, great, atol=1e-9)
+    assert longest <= ROUND_MOST_MORE + 1e-9
+
+
 def test_two_limbs_solved_in_one_batch_are_those_solved_apart():
     from daskel_app.engine.laban2skel.gestures import solve_limb, stack_limbs
 

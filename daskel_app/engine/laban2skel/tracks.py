@@ -65,9 +65,10 @@ _ABOVE = FOLLOWS | CARRIED
 # The way round the body of an upper arm's arc (`_through_body`), in the body-
 # facing frame, in units of the shoulder joint's distance from the spine's line
 # (0.183 m on the default dancer): the torso and the head are a column round
-# that line, BODY_RADIUS wide (rig.TORSO_SHARE, the capsule the twist limit
-# keeps an arm out of), from BODY_BELOW under the shoulder (the hips) to
-# BODY_ABOVE over it (the top of the head); a straight arm is ARM_REACH long.
+# that line, BODY_RADIUS wide (more than rig.TORSO_SHARE, the capsule the twist
+# limit keeps an arm out of: the elbow bends on a way round, and a straight
+# arm's line is what is checked), from BODY_BELOW under the shoulder (the hips)
+# to BODY_ABOVE over it (the top of the head); a straight arm is ARM_REACH long.
 BODY_RADIUS = 0.75
 BODY_BELOW = 2.2
 BODY_ABOVE = 1.6
@@ -76,6 +77,11 @@ ARM_REACH = 3.0
 _INWARD = {"upper_arm_left": (-1.0, 0.0, 0.0), "upper_arm_right": (1.0, 0.0, 0.0)}
 # how far forward (or back) the waypoint of a way round the body leans from the bisector
 FRONT_LEAN = math.radians(50.0)
+# a way round the body has no half longer than this (a near half turn's short
+# way is anyone's guess), and is at most this much longer than the great circle
+ROUND_MOST_HALF = math.radians(150.0)
+ROUND_MOST_MORE = math.radians(120.0)
+ROUND_LONGER_COST = 0.25  # a way that much longer is as bad as a quarter of it in the body
 # The waypoint of an arc between opposite directions.
 _VIA = {
     "upper_arm_left": (1.0, 0.0, 0.0),
@@ -496,12 +502,12 @@ def _ways_round_body_locked(name: str, pairs: np.ndarray) -> np.ndarray:
     return table[[index[key] for key in keys]]
 
 
-def _through_body(a: np.ndarray, b: np.ndarray, inward: np.ndarray) -> np.ndarray:
-    """`(n,)` bool: the great circle from directions `a` to `b` `(n, 3)` runs
-    an upper arm (`inward`, see in_body) through the body somewhere between
-    its ends. Never for a following state (NaN), nor for opposite directions,
-    whose arc goes by the arm's own side."""
-    out = np.zeros(a.shape[0], dtype=bool)
+def _inside_share(a: np.ndarray, b: np.ndarray, inward: np.ndarray) -> np.ndarray:
+    """`(n,)` the share of the points between the ends of the great circle from
+    directions `a` to `b` `(n, 3)` (7, evenly) where an upper arm (`inward`, see
+    in_body) is in the body. Zero for a following state (NaN), and for opposite
+    directions, whose arc goes by the arm's own side."""
+    out = np.zeros(a.shape[0])
     rows = np.flatnonzero(
         np.any(inward != 0.0, axis=-1)
         & ~np.isnan(a).any(axis=-1)
@@ -514,18 +520,30 @@ def _through_body(a: np.ndarray, b: np.ndarray, inward: np.ndarray) -> np.ndarra
     a_r, b_r = np.repeat(a[rows], k, axis=0), np.repeat(b[rows], k, axis=0)
     points = slerp_vectors(a_r, b_r, np.tile(_ALONG_WAY, rows.size))
     inside = in_body(points, np.repeat(inward[rows], k, axis=0)).reshape(rows.size, k)
-    out[rows] = inside.any(axis=1)
+    out[rows] = inside.mean(axis=1)
     return out
+
+
+def _through_body(a: np.ndarray, b: np.ndarray, inward: np.ndarray) -> np.ndarray:
+    """`(n,)` bool: the great circle from directions `a` to `b` `(n, 3)` runs
+    an upper arm through the body somewhere between its ends (`_inside_share`)."""
+    return _inside_share(a, b, inward) > 0.0
 
 
 def _round_body(a: np.ndarray, b: np.ndarray, via: np.ndarray, inward: np.ndarray) -> np.ndarray:
     """Waypoints `(n, 3)` of upper arms' ways round the body from directions `a`
-    to `b` `(n, 3)` (see `_through_body`): the first of these whose two great
-    circles keep the arm out of the body (else the first): the bisector leaned
-    FRONT_LEAN from the plane across the body the way it leans (forward if
-    neither: their height and side kept), leaned the other way, and the arm's
-    own side `via` (a sweep from in front to behind the body, low across it,
-    goes round by the arm's own side)."""
+    to `b` `(n, 3)` (see `_through_body`), NaN rows where none is better than
+    the great circle. The candidates: the bisector leaned FRONT_LEAN from the
+    plane across the body the way it leans (forward if neither: its height and
+    side kept), leaned the other way, and the arm's own side `via` (a sweep
+    from in front to behind the body, low across it, goes round by its own
+    side). Each is taken only if neither half of its way is near opposite
+    ends (over ROUND_MOST_HALF: its short way would be anyone's guess) and the
+    whole is at most ROUND_MOST_MORE longer than the great circle; of those,
+    the one whose cost is least (the share of its way in the body, plus
+    ROUND_LONGER_COST for each ROUND_MOST_MORE it is longer), and only if
+    that is less than the great circle's share (an end in the body, left
+    middle for the right arm, is reached from in front, not round the back)."""
     mid = normalize(a + b)
     flat = mid * np.array([1.0, 1.0, 0.0])
     flat = np.where(norm(flat, keepdims=True) < 1e-6, [0.0, -1.0, 0.0], flat)
@@ -533,14 +551,20 @@ def _round_body(a: np.ndarray, b: np.ndarray, via: np.ndarray, inward: np.ndarra
     way = np.where(mid[:, 2] < -1e-9, -1.0, 1.0)
     lean = np.outer(way * math.sin(FRONT_LEAN), [0.0, 0.0, 1.0])
     candidates = [normalize(flat + lean), normalize(flat - lean), normalize(via)]
-    out = candidates[0].copy()
-    todo = np.ones(a.shape[0], dtype=bool)
+    direct = angle_between(a, b)
+    best = _inside_share(a, b, inward)  # the great circle's cost
+    out = np.full(a.shape, np.nan)
     for w in candidates:
-        clear = todo & ~_through_body(a, w, inward) & ~_through_body(w, b, inward)
-        out[clear] = w[clear]
-        todo &= ~clear
-        if not np.any(todo):
-            break
+        first, second = angle_between(a, w), angle_between(w, b)
+        longer = first + second - direct
+        usable = (
+            (first < ROUND_MOST_HALF) & (second < ROUND_MOST_HALF) & (longer <= ROUND_MOST_MORE)
+        )
+        share = 0.5 * (_inside_share(a, w, inward) + _inside_share(w, b, inward))
+        cost = share + ROUND_LONGER_COST * np.maximum(longer, 0.0) / ROUND_MOST_MORE
+        better = usable & (cost < best - 1e-9)
+        out[better] = w[better]
+        best = np.where(better, cost, best)
     return out
 
 
@@ -552,7 +576,8 @@ def arc(name: str, a: np.ndarray, b: np.ndarray, frac: np.ndarray) -> np.ndarray
     side when they are opposite), and an upper arm's whose great circle runs
     through the body, which goes round it through their bisector leaned
     forward (backward, if that is behind the body)."""
-    a, b = np.atleast_2d(a), np.atleast_2d(b)
+    frac = np.atleast_1d(np.asarray(frac, dtype=float))
+    a, b = (np.broadcast_to(np.asarray(v, dtype=float), (frac.size, 3)) for v in (a, b))
     via = np.broadcast_to(_via(name), a.shape)
     inward = np.broadcast_to(_inward(name), a.shape)
     round_mid = np.full(a.shape, np.nan)
