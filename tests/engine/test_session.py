@@ -648,3 +648,24 @@ def test_an_upper_arm_window_widens_to_the_lower_arm_blends_reaching_into_it():
     assert _blends_over(track, 2.5, 2.6, 2.5, 2.6) == (1.0, 3.0)
     assert _blends_over(track, 3.5, 3.9, 3.5, 3.9) == (3.5, 3.9)  # a hold: no blend
     assert _blends_over(track, 2.9, 6.2, 2.9, 6.2) == (1.0, 7.0)
+
+
+def test_an_arm_held_opposite_its_rest_line_after_an_edited_way_there_equals_a_full_solve():
+    """Found by review: the right arm's way to left middle (exactly opposite
+    its rest line) changed with the code before it, and the direction it then
+    held was that way's end, 1e-16 off the code's. An arm swung exactly
+    opposite its rest line goes by rounding's choice, so a keyframe in the
+    hold, outside the edit, was 60° off. Held directions are now the codes'."""
+    rows = [
+        ("support_left", 10, 0.0, 7.0),
+        ("support_right", 10, 0.0, 7.0),
+        ("upper_arm_right", 13, 0.5, 0.5),
+        ("hand_right", 23, 0.75, 1.0),
+        ("upper_arm_right", 17, 1.5, 0.25),
+        ("lower_arm_right", 3, 3.0, 0.5),
+    ]
+    score = Score(tempo_bpm=120, movements=[Movement(*m) for m in rows])
+    session = LiveSession(score)
+    score.change_code(score.for_part("upper_arm_right")[0], 19)
+    session.update()
+    assert_same_motion(session.motion, score_to_motion(score))

@@ -599,7 +599,7 @@ def _arc_rows(
     round_body = ~np.isnan(round_mid[:, 0])
     far |= round_body
     if not np.any(far):
-        return slerp_vectors(a, b, frac)
+        return _exact_ends(slerp_vectors(a, b, frac), a, b, frac)
     mid = normalize(a[far] + b[far])
     going_round = round_body[far]
     if np.any(going_round):
@@ -618,7 +618,18 @@ def _arc_rows(
     p[far] = np.where(first, a[far], mid)
     q[far] = np.where(first, mid, b[far])
     t[far] = np.where(first[:, 0], 2 * f, 2 * f - 1)
-    return slerp_vectors(p, q, t)
+    return _exact_ends(slerp_vectors(p, q, t), a, b, frac)
+
+
+def _exact_ends(path: np.ndarray, a: np.ndarray, b: np.ndarray, frac: np.ndarray) -> np.ndarray:
+    """`path` with its rows at fraction 0 exactly `a` and at 1 exactly `b`: a
+    held direction is then its symbol's own, not the end of whichever path
+    reached it (to rounding), which an edit of that path would change by 1e-16;
+    an arm held exactly opposite its rest line swings there by rounding's
+    choice, so that changed a pose 60° where the session kept it."""
+    frac = np.asarray(frac)
+    path = np.where((frac <= 0.0)[:, None], a, path)
+    return np.where((frac >= 1.0)[:, None], b, path)
 
 
 def arc_bend(track: DirectionTrack, beats: np.ndarray) -> np.ndarray:
