@@ -397,3 +397,22 @@ def test_a_lower_arm_written_where_its_upper_arm_goes_does_not_untwist_at_the_en
     joint = motion.skeleton.names.index("RightArm" if side == "right" else "LeftArm")
     q = Rotation.from_quat(motion.rotations[:, joint])
     assert np.degrees((q[:-1].inv() * q[1:]).magnitude()).max() < 10.0
+
+
+def test_an_arm_going_round_behind_the_body_with_a_hand_held_turns_without_a_jump():
+    """Found by review: a right arm to left-back high (round behind the body),
+    its forearm to left-back low and its hand held to the right. Of the ways
+    round, the first that keeps the arm out of the body is taken, not the one
+    a cost of length against depth in the body picked: that one brought the
+    elbow to straight against the wrist's pull and the upper arm turned 107° in
+    a frame at 60 fps (72° at the last stop, on the great circle)."""
+    moves = [
+        Movement("support_left", 10, 0.0, 7.0),
+        Movement("support_right", 10, 0.0, 7.0),
+        Movement("upper_arm_right", 7, 0.0, 2.0),
+        Movement("lower_arm_right", 25, 0.0, 2.0),
+        Movement("hand_right", 13, 0.5, 0.5),
+    ]
+    motion = score_to_motion(Score(tempo_bpm=120, movements=moves), fps=60)
+    q = Rotation.from_quat(motion.rotations[:, motion.skeleton.names.index("RightArm")])
+    assert np.degrees((q[:-1].inv() * q[1:]).magnitude()).max() < 10.0

@@ -81,7 +81,6 @@ FRONT_LEAN = math.radians(50.0)
 # way is anyone's guess), and is at most this much longer than the great circle
 ROUND_MOST_HALF = math.radians(150.0)
 ROUND_MOST_MORE = math.radians(120.0)
-ROUND_LONGER_COST = 0.25  # a way that much longer is as bad as a quarter of it in the body
 # The waypoint of an arc between opposite directions.
 _VIA = {
     "upper_arm_left": (1.0, 0.0, 0.0),
@@ -540,10 +539,11 @@ def _round_body(a: np.ndarray, b: np.ndarray, via: np.ndarray, inward: np.ndarra
     side). Each is taken only if neither half of its way is near opposite
     ends (over ROUND_MOST_HALF: its short way would be anyone's guess) and the
     whole is at most ROUND_MOST_MORE longer than the great circle; of those,
-    the one whose cost is least (the share of its way in the body, plus
-    ROUND_LONGER_COST for each ROUND_MOST_MORE it is longer), and only if
-    that is less than the great circle's share (an end in the body, left
-    middle for the right arm, is reached from in front, not round the back)."""
+    the first whose way stays out of the body, else the one least in it, and
+    only if less of its way is in the body than of the great circle's (an end
+    in the body, left middle for the right arm, is reached from in front, not
+    round the back).
+    """
     mid = normalize(a + b)
     flat = mid * np.array([1.0, 1.0, 0.0])
     flat = np.where(norm(flat, keepdims=True) < 1e-6, [0.0, -1.0, 0.0], flat)
@@ -552,7 +552,7 @@ def _round_body(a: np.ndarray, b: np.ndarray, via: np.ndarray, inward: np.ndarra
     lean = np.outer(way * math.sin(FRONT_LEAN), [0.0, 0.0, 1.0])
     candidates = [normalize(flat + lean), normalize(flat - lean), normalize(via)]
     direct = angle_between(a, b)
-    best = _inside_share(a, b, inward)  # the great circle's cost
+    best = _inside_share(a, b, inward)  # the great circle's
     out = np.full(a.shape, np.nan)
     for w in candidates:
         first, second = angle_between(a, w), angle_between(w, b)
@@ -561,10 +561,10 @@ def _round_body(a: np.ndarray, b: np.ndarray, via: np.ndarray, inward: np.ndarra
             (first < ROUND_MOST_HALF) & (second < ROUND_MOST_HALF) & (longer <= ROUND_MOST_MORE)
         )
         share = 0.5 * (_inside_share(a, w, inward) + _inside_share(w, b, inward))
-        cost = share + ROUND_LONGER_COST * np.maximum(longer, 0.0) / ROUND_MOST_MORE
-        better = usable & (cost < best - 1e-9)
+        # the first clear one, else the one least in the body
+        better = usable & (share < best - 1e-9) & (best > 0.0)
         out[better] = w[better]
-        best = np.where(better, cost, best)
+        best = np.where(better, share, best)
     return out
 
 
