@@ -267,3 +267,21 @@ def test_a_leg_gesture_after_a_support_of_that_leg_lifts_it_from_the_floor(first
     motion = score_to_motion(score, fps=60)
     q = Rotation.from_quat(motion.rotations[:, motion.skeleton.names.index("RightUpLeg")])
     assert np.degrees((q[:-1].inv() * q[1:]).magnitude()).max() < 30.0
+
+
+def test_a_foot_lowered_from_a_gesture_onto_a_turn_does_not_flex_in_a_frame():
+    """Found by the audit (98 bpm): the right leg's gesture from relevé ends as
+    its support, a turn, starts. The foot's flex that keeps a gesturing foot
+    off the floor was all there while the gesture's weight was above 0 and gone
+    at 0: the foot turned 32° in a frame at 60 fps. It now comes in over the
+    first FLOOR_EASE of the weight: under 15° a frame, and no joint under the
+    floor."""
+    rows = [
+        ("support_left", 1, 0.0, 2.5),
+        ("leg_right", 24, 2.0, 0.5),
+        ("support_right", 48, 2.5, 2.0),
+    ]
+    motion = score_to_motion(Score(tempo_bpm=98, movements=[Movement(*m) for m in rows]), fps=60)
+    q = Rotation.from_quat(motion.rotations[:, motion.skeleton.names.index("RightFoot")])
+    assert np.degrees((q[:-1].inv() * q[1:]).magnitude()).max() < 15.0
+    assert motion.world_positions()[..., 1].min() > -0.005

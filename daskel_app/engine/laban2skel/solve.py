@@ -1011,9 +1011,16 @@ def finish_legs(rig: Rig, legs: LegPoses, local: np.ndarray) -> None:
         out[s][on_floor] = legs.ik_quat[s][on_floor]
         lifted = w > 0.0
         if np.any(lifted):
-            out[s][lifted] = _keep_above_floor(
+            kept = _keep_above_floor(
                 rig, s, legs.root[lifted], legs.hips_world[lifted], out[s][lifted]
             )
+            # the foot's correction comes in with the gesture's weight over the
+            # first FLOOR_EASE of it: the leg on the floor has none (its foot is
+            # where the plan puts it), and all at once it flexed 32° in a frame
+            ease = np.clip(w[lifted] / FLOOR_EASE, 0.0, 1.0)
+            foot = _slerp_rows(out[s][lifted][:, 2], kept[:, 2], ease)
+            kept[:, 2] = foot
+            out[s][lifted] = kept
         local[:, joints[s]] = out[s]
         if legs.toes[s] is not None and leg.toe is not None:
             # a foot on its ball has its toes bent flat on the floor: lifting into
@@ -1024,6 +1031,16 @@ def finish_legs(rig: Rig, legs: LegPoses, local: np.ndarray) -> None:
                 bent = Rotation.from_quat(toes[lifted]).as_rotvec()
                 toes[lifted] = Rotation.from_rotvec((1.0 - w[lifted])[:, None] * bent).as_quat()
             local[:, leg.toe] = toes
+
+
+FLOOR_EASE = 0.25  # of a leg gesture's weight, over which its foot's floor correction comes in
+
+
+def _slerp_rows(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Quaternions `(n, 4)` a fraction `t` `(n,)` of the way from `a` to `b` `(n, 4)`."""
+    ra = Rotation.from_quat(a)
+    step = (ra.inv() * Rotation.from_quat(b)).as_rotvec() * t[:, None]
+    return (ra * Rotation.from_rotvec(step)).as_quat()
 
 
 def _keep_above_floor(
