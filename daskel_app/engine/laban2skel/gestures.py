@@ -402,9 +402,10 @@ def _hinge_turn(
     front: np.ndarray | None,
     up: np.ndarray,
     limit: float | None,
-) -> np.ndarray:
+) -> tuple[np.ndarray, np.ndarray]:
     """The turn `(n,)` about `upper` from its natural hinge to the bend plane
-    of `upper` and `lower` `(n, 3)`, as solve_limb takes it."""
+    of `upper` and `lower` `(n, 3)`, as solve_limb takes it, and the upper
+    segment's swing `(n, 3, 3)` from its rest line (`upper_swing`)."""
     s = upper_swing(rest_upper, upper, front, up)
     natural_hinge = apply(s, rest_hinge)
     plane = cross(upper, lower)
@@ -414,7 +415,7 @@ def _hinge_turn(
         phi = np.clip(phi, -limit, limit)
     if front is not None:
         phi = _half_turn_out(phi, outward_turn(rest_upper, front, up))
-    return phi
+    return phi, s
 
 
 def _near_ref(
@@ -439,7 +440,7 @@ def _near_ref(
         return phi, straight
     u, w = normalize(ref_upper[rows]), normalize(ref_lower[rows])
     side = None if front is None else front[rows]
-    target = _hinge_turn(u, w, rest_upper[rows], rest_hinge[rows], side, up[rows], limit)
+    target, _ = _hinge_turn(u, w, rest_upper[rows], rest_hinge[rows], side, up[rows], limit)
     target = _half_turn_way(target, u, w, toward[rows])
     out = phi.copy()
     out[rows] = target + np.remainder(phi[rows] - target + np.pi, 2 * np.pi) - np.pi
@@ -641,15 +642,7 @@ def solve_limb(
                 limb.lower_length,
             )
         upper = reach_within_twist(rest_upper, rest_hinge, upper, lower, limit, side, torso)
-    s = upper_swing(rest_upper, upper, front, up)
-    natural_hinge = apply(s, rest_hinge)
-    plane = cross(upper, lower)
-    bent = norm(plane) > 1e-6
-    phi = np.where(bent, signed_angle(natural_hinge, normalize(plane), upper), 0.0)
-    if limit is not None:
-        phi = np.clip(phi, -limit, limit)
-    if front is not None:
-        phi = _half_turn_out(phi, outward_turn(rest_upper, front, up))
+    phi, s = _hinge_turn(upper, lower, rest_upper, rest_hinge, front, up, limit)
     if hinge_share is not None:
         toward = up + rest_upper
         phi = _half_turn_way(phi, upper, lower, toward)
