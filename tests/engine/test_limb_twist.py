@@ -58,6 +58,14 @@ def neutral_upper(name: str) -> np.ndarray:
     return np.array(part(upper + name.rsplit("_", 1)[1]).neutral, dtype=float)
 
 
+def largest_turn_a_frame(moves: list[Movement], joint: str) -> float:
+    """Degrees: the most `joint` turns from one frame to the next of the score
+    `moves` at 120 bpm, solved at 60 fps."""
+    motion = score_to_motion(Score(tempo_bpm=120, movements=moves), fps=60)
+    q = Rotation.from_quat(motion.rotations[:, motion.skeleton.names.index(joint)])
+    return float(np.degrees((q[:-1].inv() * q[1:]).magnitude()).max())
+
+
 @pytest.mark.parametrize("name", LOWER_PARTS)
 def test_every_lower_code_is_reached_by_a_hinge_within_the_twist_limit(name):
     # the upper segment hangs (its neutral); the lower one is sent to every code
@@ -370,11 +378,7 @@ def test_an_upper_arm_moving_while_its_elbow_bends_turns_without_a_jump(side, up
         Movement(f"upper_arm_{side}", up_to, 1.0, 2.0),
         Movement(f"lower_arm_{side}", lower_to, 1.0, 2.0),
     ]
-    motion = score_to_motion(Score(tempo_bpm=120, movements=moves), fps=60)
-    joint = motion.skeleton.names.index("RightArm" if side == "right" else "LeftArm")
-    q = Rotation.from_quat(motion.rotations[:, joint])
-    steps = np.degrees((q[:-1].inv() * q[1:]).magnitude())
-    assert steps.max() < 10.0
+    assert largest_turn_a_frame(moves, "RightArm" if side == "right" else "LeftArm") < 10.0
 
 
 @pytest.mark.parametrize(("side", "from_code", "to_code"), [("right", 11, 14), ("left", 11, 16)])
@@ -393,10 +397,7 @@ def test_a_lower_arm_written_where_its_upper_arm_goes_does_not_untwist_at_the_en
         Movement(f"upper_arm_{side}", to_code, 1.0, 2.0),
         Movement(f"lower_arm_{side}", to_code, 1.0, 2.0),
     ]
-    motion = score_to_motion(Score(tempo_bpm=120, movements=moves), fps=60)
-    joint = motion.skeleton.names.index("RightArm" if side == "right" else "LeftArm")
-    q = Rotation.from_quat(motion.rotations[:, joint])
-    assert np.degrees((q[:-1].inv() * q[1:]).magnitude()).max() < 10.0
+    assert largest_turn_a_frame(moves, "RightArm" if side == "right" else "LeftArm") < 10.0
 
 
 def test_an_arm_going_round_behind_the_body_with_a_hand_held_turns_without_a_jump():
@@ -413,6 +414,4 @@ def test_an_arm_going_round_behind_the_body_with_a_hand_held_turns_without_a_jum
         Movement("lower_arm_right", 25, 0.0, 2.0),
         Movement("hand_right", 13, 0.5, 0.5),
     ]
-    motion = score_to_motion(Score(tempo_bpm=120, movements=moves), fps=60)
-    q = Rotation.from_quat(motion.rotations[:, motion.skeleton.names.index("RightArm")])
-    assert np.degrees((q[:-1].inv() * q[1:]).magnitude()).max() < 10.0
+    assert largest_turn_a_frame(moves, "RightArm") < 10.0
