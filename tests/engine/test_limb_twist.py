@@ -16,7 +16,7 @@ from daskel_app.engine.laban2skel.gestures import (
     solve_limb,
     transported_twist,
 )
-from daskel_app.engine.laban2skel.rig import ARM_TWIST_LIMIT, THIGH_TWIST_LIMIT, Rig
+from daskel_app.engine.laban2skel.rig import ARM_TWIST_LIMIT, SIDES, THIGH_TWIST_LIMIT, Rig
 from daskel_app.engine.laban2skel.solve import score_to_motion
 from daskel_app.engine.skel2laban import motion_to_score
 from daskel_app.engine.skel2laban.articulated import twist_dragged
@@ -415,3 +415,46 @@ def test_an_arm_going_round_behind_the_body_with_a_hand_held_turns_without_a_jum
         Movement("hand_right", 13, 0.5, 0.5),
     ]
     assert largest_turn_a_frame(moves, "RightArm") < 10.0
+
+
+@pytest.mark.parametrize("side", SIDES)
+def test_a_hand_bent_back_under_a_raised_arm_turns_the_arm_as_it_goes(side):
+    """An arm at place high, its hand taken back (backward middle) over two
+    beats, no lower arm symbol: once the hand bends past the wrist's limit,
+    its pull bends the elbow, and a straight limb's hinge has no plane, so
+    the first degree of that bend turned the upper arm 108° in a frame at
+    60 fps. The arm turns about its own line as the hand nears the limit, so
+    the elbow bends in the plane it is already in: the hand's quarter turn
+    over a second spreads the arm's turn over frames (under 15° each, where
+    even a half turn over the hand's last 40° of bend, a third of the
+    movement, is 9° a frame)."""
+    moves = [
+        Movement("support_left", 10, 0.0, 4.0),
+        Movement("support_right", 10, 0.0, 4.0),
+        Movement(f"upper_arm_{side}", 1, 0.0, 1.0),
+        Movement(f"hand_{side}", 15, 0.5, 2.0),
+    ]
+    prefix = "Right" if side == "right" else "Left"
+    for joint in ("Arm", "ForeArm", "Hand"):
+        assert largest_turn_a_frame(moves, prefix + joint) < 15.0
+
+
+@pytest.mark.parametrize("side", SIDES)
+def test_a_hand_held_back_while_the_arm_swings_up_does_not_take_the_elbow_through_straight(side):
+    """An arm from hanging to left-back high (right-back high for the left
+    arm) bends its elbow forward on the way (the arc), while its hand goes
+    back (backward middle) over the first half beat. The wrist's pull against
+    the arc's bend took the elbow through straight, its bend plane reversing:
+    the upper arm turned 108° in a frame at 60 fps. The lower arm now swings
+    round the upper one toward the hand's side as the hand bends toward the
+    limit: the half turn that asks for, over the hand's quarter second (15
+    frames), is 12° a frame on average; it stays within twice that."""
+    code = 7 if side == "right" else 5
+    moves = [
+        Movement("support_left", 10, 0.0, 4.0),
+        Movement("support_right", 10, 0.0, 4.0),
+        Movement(f"upper_arm_{side}", code, 1.5, 2.0),
+        Movement(f"hand_{side}", 15, 1.5, 0.5),
+    ]
+    prefix = "Right" if side == "right" else "Left"
+    assert largest_turn_a_frame(moves, prefix + "Arm") < 24.0

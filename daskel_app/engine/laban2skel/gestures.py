@@ -418,6 +418,53 @@ def _hinge_turn(
     return phi, s
 
 
+# a following lower segment turns its hinge toward the plane its end's limit
+# will pull it in over the last this much of the end's bend before the limit
+TURN_AHEAD = math.radians(40.0)
+# ... less of it as the end comes within the second of these radians of
+# opposite the upper segment, none within the first
+TURN_AHEAD_OPPOSITE = (math.radians(10.0), math.radians(30.0))
+
+
+def _turn_ahead(
+    upper: np.ndarray,
+    end: np.ndarray,
+    rest_upper: np.ndarray,
+    rest_hinge: np.ndarray,
+    front: np.ndarray | None,
+    up: np.ndarray,
+    limit: float | None,
+    toward: np.ndarray,
+    end_limit: float,
+) -> np.ndarray:
+    """The turn `(n,)` about `upper` of the hinge of a limb whose lower segment
+    follows the upper one (straight, or bent about its natural hinge by an
+    arc; `(n, 3)` unit directions) while its end turns to `end`: onto the
+    plane of `upper` and `end`, in which the end's limit pulls the lower
+    segment once the end's bend from the upper segment's line (the straight
+    limb's) passes `end_limit` radians, taken as that bend comes within
+    TURN_AHEAD of the limit (smoothstep), and all of it from the limit on.
+
+    A straight limb's hinge has no plane: the pull's first degree of bend
+    asked for the whole turn at once (a hand bent back under a raised arm
+    turned the upper arm 108° in a frame), and a pull against an arc's bend
+    took the elbow through straight, its plane reversing (108° too). Turned
+    ahead, the straight limb spins about its own line and a bent one's lower
+    segment swings round it, and the pull bends the elbow further in the plane
+    it is in. An end bent less than the limit from the upper segment's line
+    needs none: the pull, if the arc's bend makes one, stops short of that
+    line; nor does one (nearly) opposite it (TURN_AHEAD_OPPOSITE)."""
+    target, _ = _hinge_turn(upper, end, rest_upper, rest_hinge, front, up, limit)
+    target = _half_turn_way(target, upper, end, toward)
+    bent = angle_between(upper, end)
+    f = np.clip((bent - (end_limit - TURN_AHEAD)) / TURN_AHEAD, 0.0, 1.0)
+    # an end (near) opposite the upper segment has no one plane with it, and
+    # the pull from the bent lower segment bends that further in its own plane
+    lo, hi = TURN_AHEAD_OPPOSITE
+    g = np.clip((np.pi - bent - lo) / (hi - lo), 0.0, 1.0)
+    return target * (f * f * (3.0 - 2.0 * f)) * (g * g * (3.0 - 2.0 * g))
+
+
 def _near_ref(
     phi: np.ndarray,
     ref: tuple[np.ndarray, np.ndarray],
@@ -560,6 +607,23 @@ def _chain_line(
     return line
 
 
+def _bent_on(
+    rest_upper: np.ndarray,
+    rest_hinge: np.ndarray,
+    upper: np.ndarray,
+    front: np.ndarray | None,
+    up: np.ndarray,
+    bend: np.ndarray | None,
+) -> np.ndarray:
+    """The direction `(n, 3)` of a lower segment following the upper one
+    (unit `(n, 3)`, world; the rest lines and `front`, `up` as in solve_limb)
+    bent `bend` `(n,)` radians (or None: none) about its natural hinge."""
+    if bend is None or not np.any(bend):
+        return upper
+    hinge = apply(upper_swing(rest_upper, upper, front, up), rest_hinge)
+    return apply(axis_angle_matrix(hinge, np.clip(bend, 0.0, MAX_BEND)), upper)
+
+
 def solve_limb(
     limb: Limb,
     parent_world: np.ndarray,
@@ -612,24 +676,36 @@ def solve_limb(
     rest_hinge = apply(parent_world, limb.hinge_rest)
     front = None if limb.open_side is None else apply(parent_world, limb.open_side)
     up = apply(parent_world, UP)
+    toward = up + rest_upper  # which way a half turn about `upper` goes (_half_turn_way)
+    limit = limb.twist_limit if end_world is None else None
+    free_end = None if end is None else np.isnan(end).any(axis=-1)
+    pulls = end is not None and end_limit is not None and not np.all(free_end)
+    ahead = None  # rows whose following lower segment turns ahead, and their turn
     if lower is None or np.isnan(lower).any():
-        s = upper_swing(rest_upper, upper, front, up)
-        natural_hinge = apply(s, rest_hinge)
-        if bend is None or not np.any(bend):
-            follow = upper
-        else:
-            follow = apply(axis_angle_matrix(natural_hinge, np.clip(bend, 0.0, MAX_BEND)), upper)
+        following = np.ones(n, dtype=bool) if lower is None else np.isnan(lower).any(axis=-1)
+        follow = _bent_on(rest_upper, rest_hinge, upper, front, up, bend)
+        if pulls and np.any(following & ~free_end):
+            # the lower segment swung round the upper one toward its end's plane
+            rows = np.flatnonzero(following & ~free_end)
+            side = None if front is None else front[rows]
+            args = (rest_upper[rows], rest_hinge[rows], side, up[rows], limit, toward[rows])
+            u, f = upper[rows], np.broadcast_to(follow, upper.shape)[rows]
+            ahead = rows, _turn_ahead(u, normalize(end[rows]), *args, end_limit)
+            follow = np.array(follow, dtype=float)  # a copy (it may be `upper`)
+            follow[rows] = apply(axis_angle_matrix(u, ahead[1]), f)
         if lower is None:
             lower = follow
         else:
-            lower = np.where(np.isnan(lower).any(axis=-1, keepdims=True), follow, lower)
+            lower = np.where(following[:, None], follow, lower)
     lower = normalize(lower)
-    free_end = None if end is None else np.isnan(end).any(axis=-1)
-    if end is not None and end_limit is not None and not np.all(free_end):
+    way = lower  # a half turn goes the way that swings this through `toward`
+    if pulls:
         e = normalize(np.where(free_end[:, None], lower, end))
+        if ahead is not None:
+            way = lower.copy()
+            way[ahead[0]] = e[ahead[0]]
         lower = pull_within(lower, e, end_limit)
     upper = pull_within(upper, lower, MAX_BEND)
-    limit = limb.twist_limit if end_world is None else None
     if limit is not None:
         side = None if limb.open_side is None else apply(parent_world, limb.open_side)
         torso = None
@@ -643,9 +719,13 @@ def solve_limb(
             )
         upper = reach_within_twist(rest_upper, rest_hinge, upper, lower, limit, side, torso)
     phi, s = _hinge_turn(upper, lower, rest_upper, rest_hinge, front, up, limit)
+    if ahead is not None:
+        # a straight limb has no bend plane: its hinge is where it turned ahead
+        rows, turn = ahead
+        straight = norm(cross(upper[rows], lower[rows])) <= 1e-6
+        phi[rows[straight]] = turn[straight]
     if hinge_share is not None:
-        toward = up + rest_upper
-        phi = _half_turn_way(phi, upper, lower, toward)
+        phi = _half_turn_way(phi, upper, way, toward)
         share = np.clip(hinge_share, 0.0, 1.0)
         if hinge_ref is not None:
             phi, straight = _near_ref(
