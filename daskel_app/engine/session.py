@@ -49,6 +49,7 @@ import numpy as np
 from daskel_app.engine.laban2skel.footsteps import (
     SWING_KIND,
     FootstepPlan,
+    flight_reach,
     foot_arrays,
     in_time_order,
     pelvis_keys,
@@ -909,7 +910,8 @@ def _plan_difference(
         if facing_same and weight_same:
             return math.inf, -math.inf, (0.0, np.zeros(3))
     a = min(nt[max(first - 2, 0)] if nt.size else 0.0, foot_first)
-    changed_flights = _flight_changes(old.flights, new.flights)
+    # a flight's arc, and the legs' give into its takeoff and landing
+    changed_flights = flight_reach(_flight_changes(old.flights, new.flights))
     if changed_flights:
         a = min([a, *(f[0] for f in changed_flights)])
     if not facing_same:

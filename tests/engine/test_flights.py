@@ -132,6 +132,39 @@ def test_in_the_air_the_pelvis_rises_and_falls_under_gravity(name, bpm):
         assert np.abs(np.polyval(fit, seconds) - y[frames]).max() < 1e-3
 
 
+@pytest.mark.parametrize(("name", "bpm"), CASES)
+def test_the_legs_give_into_a_takeoff_and_out_of_a_landing(name, bpm):
+    """The body leaves the floor rising at the speed its arc starts with and
+    lands falling at g t/2 (t the time in the air: 2.45 m/s after half a
+    second). Stiff legs stopped that fall dead in a frame and started the rise
+    from a standstill (at 60 fps, 15 g after half a second in the air, 7.5 g
+    after a quarter); a dancer's legs take it up in a plié. Around every
+    takeoff and landing the pelvis speeds up or slows down at under 4 g (a
+    dancer's landings meet ground reactions of some 3-5 times the body's
+    weight), and it dips below where it stands before the takeoff and after
+    the landing, by less than the arc rises."""
+    score, _ = danced(name, bpm)
+    fps = 60
+    motion = score_to_motion(score, fps=fps)
+    y = motion.root_positions[:, 1]
+    speed = np.diff(y) * fps
+    beats = np.arange(motion.frame_count) / fps / score.seconds_per_beat
+    spb = score.seconds_per_beat
+    for t0, t1, _ in gaps(score):
+        seconds = (t1 - t0) * spb
+        fall = G * seconds / 2.0  # m/s
+        near = np.flatnonzero((beats > t0 - (t1 - t0)) & (beats < t1 + (t1 - t0)))
+        accel = np.abs(np.diff(speed[near[:-1]])).max() * fps
+        assert accel < 4.0 * G, (t0, accel / G, fall)
+        f0, f1 = np.searchsorted(beats, [t0, t1])
+        before = y[np.flatnonzero((beats > t0 - (t1 - t0)) & (beats < t0))]
+        after = y[np.flatnonzero((beats > t1) & (beats < t1 + (t1 - t0)))]
+        rise = min(G * seconds * seconds / 8.0, MAX_FLIGHT_RISE)
+        for stand, around in ((y[f0], before), (y[f1], after)):
+            dip = stand - around.min()
+            assert 0.1 * rise < dip < rise, (t0, dip, rise)
+
+
 @pytest.mark.parametrize("bpm", [60, 120])
 def test_the_rise_is_what_the_time_in_the_air_gives(bpm):
     # half a beat in the air: 0.5 s at 60 bpm, 0.25 s at 120; at the flight's

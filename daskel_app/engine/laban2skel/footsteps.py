@@ -1771,6 +1771,50 @@ def _step_end(step: tuple[float, float]) -> float:
     return step[1]
 
 
+# A jump's legs give: the pelvis dips into the landing, from the speed it falls
+# at when the feet touch down to rest (a plié that takes the fall), and into the
+# takeoff, to the speed it rises at when they leave the floor (the push-off's
+# preparation), each over this share of the flight's own time. Without it the
+# pelvis fell at its full speed onto straight legs and stopped dead in a frame
+# (2.4 m/s to none, after a half-second flight), and rose from a standstill at
+# that speed. A cubic that starts (or ends) at the flight's vertical speed v
+# and is still at its other end dips v·W·4/27 over a give of W: 44% of the
+# flight's rise here, and stops the fall in at most 2.7 g.
+JUMP_GIVE = 0.75
+
+
+def flight_heights(flights: list[tuple], beats: np.ndarray) -> np.ndarray:
+    """How far `(n,)` metres the pelvis is above the path of its keys at
+    `beats` from the flights `(takeoff, landing, rise)` (beats, metres): the
+    ballistic arc in the air, and the legs' give (JUMP_GIVE) around it. Each
+    flight's part reaches JUMP_GIVE of its own time either side of it."""
+    beats = np.asarray(beats, dtype=float)
+    out = np.zeros(beats.size)
+    for t0, t1, h in flights:
+        span = t1 - t0
+        if span <= 0.0:
+            continue
+        give = JUMP_GIVE * span
+        near = np.flatnonzero((beats > t0 - give) & (beats < t1 + give))
+        if near.size == 0:
+            continue
+        x = beats[near]
+        v = 4.0 * h / span  # metres per beat, up at the takeoff and down at the landing
+        f = (x - t0) / span
+        air = 4.0 * h * f * (1.0 - f)
+        u = (x - (t0 - give)) / give  # 0 → 1 before the takeoff
+        before = v * give * u * u * (u - 1.0)
+        w = (x - t1) / give  # 0 → 1 after the landing
+        after = -v * give * w * (1.0 - w) ** 2
+        out[near] += np.where(x < t0, before, np.where(x > t1, after, air))
+    return out
+
+
+def flight_reach(flights: list[tuple]) -> list[tuple[float, float]]:
+    """The beats `(lo, hi)` each flight's part of `flight_heights` spans."""
+    return [(t0 - JUMP_GIVE * (t1 - t0), t1 + JUMP_GIVE * (t1 - t0)) for t0, t1, _ in flights]
+
+
 def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> SupportSamples:
     """The plan at the given beats (any subset of frames); without the pelvis
     (None) unless `pelvis`."""
@@ -1779,13 +1823,13 @@ def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> S
     if pelvis:
         at = _pelvis_at(plan, beats)
     facing = facing_at(plan, beats)
-    rise = np.zeros(beats.size)
+    rise = np.zeros(beats.size)  # the body's ballistic arc in the air (the feet's too)
     for t0, t1, h in plan.flights:
         inside = (beats > t0) & (beats < t1)
         f = (beats[inside] - t0) / (t1 - t0)
         rise[inside] += 4.0 * h * f * (1.0 - f)
     if at is not None:
-        at[:, 1] += rise
+        at[:, 1] += flight_heights(plan.flights, beats)
     ground, yaw, releve, lift, planted, toe_up = {}, {}, {}, {}, {}, {}
     for s, segments in plan.feet.items():
         seg = foot_arrays(plan, s)

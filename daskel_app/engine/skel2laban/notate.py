@@ -62,6 +62,7 @@ from daskel_app.engine.skel2laban.supports import (
     TRAVEL,
     FeetState,
     flights,
+    jump_give,
     read_feet,
     swing_frames,
 )
@@ -294,8 +295,9 @@ def _phase_paths(sig: BodySignals, feet: FeetState) -> list:
     without the weight (`swing_frames`): the swing runs from the foot's lift to
     its landing, and a released foot rolls off the floor from the other foot's
     landing, not from a beat, while the weight, which the supporting legs
-    follow, arrives on its beat. In a flight (`flights`) neither the legs nor
-    the pelvis's height (then a group of its own) count."""
+    follow, arrives on its beat. In a flight (`flights`) and the legs' give
+    around it (`jump_give`) neither the legs nor the pelvis's height (then a
+    group of its own) count."""
     legs = {s: ("leg_" + s, "lower_leg_" + s) for s in SIDES}
     leg_parts = {p for pair in legs.values() for p in pair}
     # in a flight the pelvis and the feet fly an arc that turns at its apex,
@@ -304,6 +306,9 @@ def _phase_paths(sig: BodySignals, feet: FeetState) -> list:
     grounded = np.ones(sig.frame_count, dtype=bool)
     for t, land in flights(feet):
         grounded[t:land] = False
+    # and so does the legs' give into a takeoff and out of a landing (the
+    # flight's speed taken up and given back, from and to its ends)
+    grounded &= jump_give(feet.near, sig.fps) <= 0.0
     flying = not grounded.all()
     units = [_unit(v) for p, v in sig.lines.items() if p not in leg_parts]
     columns = [np.concatenate([*units, sig.pelvis[:, [0, 2] if flying else [0, 1, 2]]], axis=1)]

@@ -19,7 +19,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from daskel_app.engine.laban2skel.footsteps import CROSS_CLEARANCE, CROSS_GAP
+from daskel_app.engine.laban2skel.com_path import GRAVITY
+from daskel_app.engine.laban2skel.footsteps import (
+    CROSS_CLEARANCE,
+    CROSS_GAP,
+    MAX_FLIGHT_RISE,
+    flight_heights,
+)
 from daskel_app.engine.skel2laban.body import SIDES, BodySignals
 from daskel_app.engine.skel2laban.quantize import body_frame
 
@@ -181,6 +187,7 @@ def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | N
         contact[s] = near & (speed < CONTACT_SPEED)
         near_floor[s] = near
         level[s] = np.where(raise_ankle > RELEVE_RAISE, 0, 1)
+    give = jump_give(near_floor, sig.fps)
     ground = sig.pelvis * np.array([1.0, 0.0, 1.0])
     # where each ball stands from the centre, body-facing, read off the first frame
     offsets = {
@@ -209,7 +216,7 @@ def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | N
         # rise no further to follow the hip (a foot the weight has left is lifted)
         holds = weight[other] | (contact[other] & _on_tip(feet[other]))
         room = np.where(holds, _room(feet[other]), np.inf)
-        bent = leg_shortening(feet[s])
+        bent = leg_shortening(feet[s], give)  # a jump's give is no plié
         needed = leg_shortening(feet[s], np.maximum(room, 0.0))
         limit = np.maximum(0.5 * (needed + PLIE_SHORTENING), needed + PLIE_MARGIN)
         level[s] = np.where((level[s] == 1) & (bent > limit), 2, level[s])
@@ -251,6 +258,22 @@ def swing_frames(sig: BodySignals, feet: FeetState) -> dict[str, np.ndarray]:
             mask[a:b] = moved or travelled
         out[s] = mask
     return out
+
+
+def jump_give(near: dict[str, np.ndarray], fps: float) -> np.ndarray:
+    """How far `(frames,)` metres a jump's legs give (footsteps.flight_heights,
+    Laban2Skel's give: the dip into the takeoff and the landing) at each frame,
+    from the flights the feet near the floor show: the plié a jump takes off
+    from and lands in is the jump's own (a notator writes sautés at middle
+    level, its demi-plié understood), not a low support."""
+    air = ~(near["left"] | near["right"])
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], air.astype(np.int8), [0]])))
+    runs = []
+    for a, b in zip(edges[::2], edges[1::2], strict=True):  # runs, not frames
+        seconds = (b - a) / fps
+        runs.append((float(a), float(b), min(GRAVITY * seconds * seconds / 8.0, MAX_FLIGHT_RISE)))
+    frames = np.arange(air.size, dtype=float)
+    return np.maximum(-flight_heights(runs, frames), 0.0)
 
 
 def flights(feet: FeetState) -> list[tuple[int, int]]:
