@@ -458,3 +458,26 @@ def test_a_hand_held_back_while_the_arm_swings_up_does_not_take_the_elbow_throug
     ]
     prefix = "Right" if side == "right" else "Left"
     assert largest_turn_a_frame(moves, prefix + "Arm") < 24.0
+
+
+def test_a_lower_arm_leaving_a_straight_arm_keeps_the_turn_the_hand_gave_it():
+    """Found by review: a left arm out to the side, its hand bent back (the
+    straight arm turned about its line toward the hand's plane, some 140°),
+    then a lower arm symbol: its blend started from the lower arm's own
+    plane's share, none, and the turn the arm carried dropped in a frame (58°
+    at 60 fps). The blend starts from the turn it had following, and takes its
+    own plane's as it goes: from the blend's start the upper arm turns as
+    little a frame as the blend's own pace asks (under 10°)."""
+    moves = [
+        Movement("support_left", 10, 0.0, 6.0),
+        Movement("support_right", 10, 0.0, 6.0),
+        Movement("upper_arm_left", 17, 0.25, 0.5),
+        Movement("lower_arm_left", 26, 1.0, 1.0),
+        Movement("hand_left", 15, 0.25, 1.0),
+    ]
+    fps, start = 60, 1.0
+    motion = score_to_motion(Score(tempo_bpm=120, movements=moves), fps=fps)
+    q = Rotation.from_quat(motion.rotations[:, motion.skeleton.names.index("LeftArm")])
+    turns = np.degrees((q[:-1].inv() * q[1:]).magnitude())
+    frame = round(start * 0.5 * fps)  # 120 bpm: half a second a beat
+    assert turns[frame : frame + 6].max() < 10.0

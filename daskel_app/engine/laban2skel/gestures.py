@@ -681,6 +681,7 @@ def solve_limb(
     free_end = None if end is None else np.isnan(end).any(axis=-1)
     pulls = end is not None and end_limit is not None and not np.all(free_end)
     ahead = None  # rows whose following lower segment turns ahead, and their turn
+    following = None  # the rows whose lower segment follows the upper one
     if lower is None or np.isnan(lower).any():
         following = np.ones(n, dtype=bool) if lower is None else np.isnan(lower).any(axis=-1)
         follow = _bent_on(rest_upper, rest_hinge, upper, front, up, bend)
@@ -698,6 +699,20 @@ def solve_limb(
         else:
             lower = np.where(following[:, None], follow, lower)
     lower = normalize(lower)
+    leaving = None  # rows whose lower segment blends away from following, and that turn
+    if pulls and hinge_share is not None:
+        # a lower segment leaving its limb (or coming back) starts its blend from
+        # the turn it had following (and ends it there): none of its own plane's
+        # turn but the one the end's plane asked for (_turn_ahead), the rest as
+        # it blends (else that turn dropped to none at the blend's first frame)
+        blending = ~free_end & (np.clip(hinge_share, 0.0, 1.0) < 1.0)
+        if following is not None:
+            blending &= ~following
+        if np.any(blending):
+            rows = np.flatnonzero(blending)
+            side = None if front is None else front[rows]
+            args = (rest_upper[rows], rest_hinge[rows], side, up[rows], limit, toward[rows])
+            leaving = rows, _turn_ahead(upper[rows], normalize(end[rows]), *args, end_limit)
     way = lower  # a half turn goes the way that swings this through `toward`
     if pulls:
         e = normalize(np.where(free_end[:, None], lower, end))
@@ -736,6 +751,9 @@ def solve_limb(
             share = np.where(straight, 0.0, share)
         # the plane turned by only a share of phi, and the lower segment with it
         taken = phi * share
+        if leaving is not None:
+            rows, turn = leaving
+            taken[rows] += (1.0 - share[rows]) * turn
         lower = apply(axis_angle_matrix(upper, taken - phi), lower)
         phi = taken
     twist_u = phi if upper_twist is None else phi - upper_twist
