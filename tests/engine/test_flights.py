@@ -609,3 +609,26 @@ def test_skel2laban_reads_both_feet_stepping_as_one_support_of_both(code):
         ("support_left", code, 0.0),
         ("support_right", code, 0.0),
     ]
+
+
+def test_a_landing_on_a_turn_far_from_where_the_body_took_off_flies_there():
+    """Found by a generator of jumps and turns: a relevé on the left foot, a
+    jump onto the right stepping back, and a jump onto a turn on the left foot,
+    which was left where it stood, 0.56 m ahead. The body took off and landed
+    in place, the weight came onto that foot out of the hip's reach, and the
+    pelvis dropped 24 cm in the landing frame (some 90 g at 60 fps). The body
+    now flies to the foot it lands on, as a leap does: the pelvis travels in
+    the air and never speeds up or slows down by more than 4 g."""
+    moves = [
+        Movement("support_left", 1, 0.0, 0.5),
+        Movement("support_right", 15, 1.0, 0.5),
+        Movement("support_left", 33, 2.0, 1.0),
+        Movement("support_right", 1, 3.5, 1.0),
+    ]
+    fps = 60
+    motion = score_to_motion(Score(tempo_bpm=120, movements=moves), fps=fps)
+    y = motion.root_positions[:, 1]
+    assert np.abs(np.diff(y, 2)).max() * fps * fps < 4.0 * G
+    # in the air (beats 1.5–2.0: frames 45–60) it travels toward the left foot
+    z = motion.root_positions[:, 2]
+    assert z[59] - z[46] > 0.2

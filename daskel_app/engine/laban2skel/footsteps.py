@@ -855,6 +855,20 @@ class _Planner:
                 ),
             )
         self.plan.weight.append((a, frozenset(sides)))
+        # the body flies to over the feet it lands on, where the turn stands it
+        # at its end (`_pivot`), landing behind them as any landing does
+        # (`_land`): a foot left far from where the body took off took the
+        # weight out of the hip's reach, and the pelvis dropped 24 cm in a frame
+        final = np.mean(
+            [
+                self.feet[s] + (PELVIS_SWAY - 1.0) * _yaw_apply(self.facing, self.lateral[s])
+                for s in sides
+            ],
+            axis=0,
+        )
+        final[1] = self.pelvis[1]
+        b = max(m.end for m in turns)
+        self._land(a, b, final, {s: self.feet[s] for s in sides})
 
     def _pivot_both(self, turns: list[Movement]) -> None:
         """A turn on both feet (a turn symbol in both support columns; the first's
