@@ -911,7 +911,9 @@ def _plan_difference(
             return math.inf, -math.inf, (0.0, np.zeros(3))
     a = min(nt[max(first - 2, 0)] if nt.size else 0.0, foot_first)
     # a flight's arc, and the legs' give into its takeoff and landing
-    changed_flights = flight_reach(_flight_changes(old.flights, new.flights))
+    changed = _flight_changes(old.flights, new.flights)
+    changed_flights = flight_reach(old.flights, [f for f in changed if f in old.flights])
+    changed_flights += flight_reach(new.flights, [f for f in changed if f in new.flights])
     if changed_flights:
         a = min([a, *(f[0] for f in changed_flights)])
     if not facing_same:

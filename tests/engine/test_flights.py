@@ -632,3 +632,75 @@ def test_a_landing_on_a_turn_far_from_where_the_body_took_off_flies_there():
     # in the air (beats 1.5–2.0: frames 45–60) it travels toward the left foot
     z = motion.root_positions[:, 2]
     assert z[59] - z[46] > 0.2
+
+
+def _both(code: int, start: float, duration: float) -> list[Movement]:
+    return [Movement(f"support_{s}", code, start, duration) for s in SIDES]
+
+
+# found by review: short supports between long flights, whose gives (each over
+# three quarters of its flight's time) reached past their supports and added up
+SHORT_SUPPORTS = {
+    "jumps, 72 bpm": (
+        72,
+        _both(10, 0.0, 2.0)
+        + _both(13, 2.75, 0.25)
+        + _both(6, 3.25, 2.0)
+        + _both(22, 6.0, 0.5)
+        + _both(18, 7.25, 0.25)
+        + _both(22, 8.5, 0.5)
+        + _both(1, 10.0, 2.0),
+    ),
+    "leaps, 72 bpm": (
+        72,
+        [
+            Movement("support_left", 10, 0.0, 0.5),
+            Movement("support_right", 24, 2.0, 1.5),
+            Movement("support_left", 19, 4.25, 0.5),
+            Movement("support_right", 26, 5.75, 0.25),
+            Movement("support_left", 20, 6.25, 1.5),
+        ],
+    ),
+    "a quick first and last support, 60 bpm": (60, _both(10, 0.0, 0.25) + _both(10, 1.75, 0.25)),
+}
+
+
+@pytest.mark.parametrize("key", SHORT_SUPPORTS)
+def test_a_give_stays_on_its_own_supports_and_within_a_plie(key):
+    """The give into a takeoff and out of a landing shares the time on the
+    floor between two flights; it never reaches into the air (there the
+    pelvis's height is the parabola of the flight's rise) nor before the score's
+    start or past the motion's end (the dancer starts standing and ends at
+    rest), and it stays a plié: the pelvis above the knees, no knee bent past
+    120° (the knee's limit is 150°). The gives added up to a 0.53 m dip, the
+    knee at its limit and the pelvis 16 cm below it; a motion began crouched."""
+    bpm, moves = SHORT_SUPPORTS[key]
+    score = Score(tempo_bpm=bpm, movements=moves)
+    motion = score_to_motion(score, fps=FPS)
+    y = motion.root_positions[:, 1]
+    rest = score_to_motion(Score(tempo_bpm=bpm, movements=_both(10, 0.0, 1.0)), fps=FPS)
+    standing = rest.root_positions[0, 1]
+    assert y[0] == pytest.approx(standing, abs=1e-3)
+    assert abs(y[-1] - y[-2]) * FPS < 0.01  # m/s: at rest
+    for t0, t1, _ in gaps(score):
+        frames = inside(score, motion, t0, t1)
+        seconds = frames / FPS
+        fit = np.polyfit(seconds, y[frames], 2)
+        # the arc of its rise, g t²/8 capped (a longer flight floats)
+        t = (t1 - t0) * score.seconds_per_beat
+        rise = min(G * t * t / 8.0, MAX_FLIGHT_RISE)
+        assert -2.0 * fit[0] == pytest.approx(8.0 * rise / (t * t), rel=0.02), t0
+        assert np.abs(np.polyval(fit, seconds) - y[frames]).max() < 1e-3, t0
+    p = motion.world_positions()
+    names = motion.joint_names
+    for s in ("Left", "Right"):
+        hip, knee, ankle = (names.index(s + j) for j in ("UpLeg", "Leg", "Foot"))
+        assert np.all(p[:, knee, 1] < y), s
+        thigh, shin = p[:, hip] - p[:, knee], p[:, ankle] - p[:, knee]
+        cos = (
+            np.sum(thigh * shin, axis=1)
+            / np.linalg.norm(thigh, axis=1)
+            / np.linalg.norm(shin, axis=1)
+        )
+        bend = 180.0 - np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+        assert bend.max() < 120.0, (s, bend.max())

@@ -149,6 +149,7 @@ class FootstepPlan:
     # (start, end) beats of the steps whose inner centre-of-mass path is optimised
     free: list[tuple[float, float]] = field(default_factory=list)
     seconds_per_beat: float = 0.5  # the score's tempo (the feet roll at a speed in seconds)
+    length: float = math.inf  # beats: where the motion ends (solve.TAIL_BEATS after the score)
 
 
 def step_vector(code: int, leg_length: float) -> np.ndarray:
@@ -323,6 +324,7 @@ class _Planner:
         for s in sorted(self.aloft):  # a run's last free foot closes as the dancer stops
             self._come_down(s, last_end)
         end = max(self.score.length_beats, last_end or 0.0) + 1.0
+        self.plan.length = end  # the motion's end: it holds a beat after the score's
         for s in SIDES:
             p = self.feet[s]
             self._foot(
@@ -1788,45 +1790,93 @@ def _step_end(step: tuple[float, float]) -> float:
 # A jump's legs give: the pelvis dips into the landing, from the speed it falls
 # at when the feet touch down to rest (a plié that takes the fall), and into the
 # takeoff, to the speed it rises at when they leave the floor (the push-off's
-# preparation), each over this share of the flight's own time. Without it the
-# pelvis fell at its full speed onto straight legs and stopped dead in a frame
-# (2.4 m/s to none, after a half-second flight), and rose from a standstill at
-# that speed. A cubic that starts (or ends) at the flight's vertical speed v
-# and is still at its other end dips v·W·4/27 over a give of W: 44% of the
-# flight's rise here, and stops the fall in at most 2.7 g.
+# preparation). Without it the pelvis fell at its full speed onto straight legs
+# and stopped dead in a frame (2.4 m/s to none, after a half-second flight),
+# and rose from a standstill at that speed. A cubic that starts (or ends) at
+# the flight's vertical speed v and is still at its other end dips v·W·4/27
+# over a give of W, at most JUMP_GIVE of the flight's own time, and:
+# - no longer than the time on the floor between this flight and the one
+#   before (or after) it, the score's start or its end: the give out of one
+#   landing and into the next takeoff then share that time (over all of it,
+#   their sum is the parabola of a bounce: v1 down to v2 up under a constant
+#   push), and none reaches into the air;
+# - no deeper than JUMP_GIVE_DEPTH metres (the knees bent some 70°), made
+#   quicker instead: a long flight's (the rise capped at MAX_FLIGHT_RISE) sank
+#   0.27 m, and two that reached past their supports added up to 0.53 m, the
+#   knee at its limit and the pelvis below it.
+# Sautés half a second up and half down stop the fall at some 2.5 g.
 JUMP_GIVE = 0.75
+JUMP_GIVE_DEPTH = 0.15
 
 
-def flight_heights(flights: list[tuple], beats: np.ndarray) -> np.ndarray:
-    """How far `(n,)` metres the pelvis is above the path of its keys at
-    `beats` from the flights `(takeoff, landing, rise)` (beats, metres): the
-    ballistic arc in the air, and the legs' give (JUMP_GIVE) around it. Each
-    flight's part reaches JUMP_GIVE of its own time either side of it."""
-    beats = np.asarray(beats, dtype=float)
-    out = np.zeros(beats.size)
-    for t0, t1, h in flights:
+def _gives(
+    flights: list[tuple], end: float
+) -> list[tuple[float, float, float, float, float, float]]:
+    """Per flight (in time order): `(t0, t1, rise, v, before, after)`, its
+    vertical speed at the takeoff and landing (metres per unit of time) and
+    how long its give into the takeoff and out of the landing lasts (see
+    JUMP_GIVE; `end`: when the motion ends)."""
+    order = sorted(f for f in flights if f[1] > f[0])
+    out = []
+    for k, (t0, t1, h) in enumerate(order):
         span = t1 - t0
-        if span <= 0.0:
-            continue
-        give = JUMP_GIVE * span
-        near = np.flatnonzero((beats > t0 - give) & (beats < t1 + give))
-        if near.size == 0:
-            continue
-        x = beats[near]
-        v = 4.0 * h / span  # metres per beat, up at the takeoff and down at the landing
-        f = (x - t0) / span
-        air = 4.0 * h * f * (1.0 - f)
-        u = (x - (t0 - give)) / give  # 0 → 1 before the takeoff
-        before = v * give * u * u * (u - 1.0)
-        w = (x - t1) / give  # 0 → 1 after the landing
-        after = -v * give * w * (1.0 - w) ** 2
-        out[near] += np.where(x < t0, before, np.where(x > t1, after, air))
+        v = 4.0 * h / span  # the ballistic arc's slope at its ends
+        deepest = JUMP_GIVE_DEPTH * 27.0 / (4.0 * v) if v > 0.0 else 0.0
+        room_before = t0 - order[k - 1][1] if k > 0 else t0
+        room_after = order[k + 1][0] - t1 if k + 1 < len(order) else end - t1
+        before = max(min(JUMP_GIVE * span, room_before, deepest), 0.0)
+        after = max(min(JUMP_GIVE * span, room_after, deepest), 0.0)
+        out.append((t0, t1, h, v, before, after))
     return out
 
 
-def flight_reach(flights: list[tuple]) -> list[tuple[float, float]]:
-    """The beats `(lo, hi)` each flight's part of `flight_heights` spans."""
-    return [(t0 - JUMP_GIVE * (t1 - t0), t1 + JUMP_GIVE * (t1 - t0)) for t0, t1, _ in flights]
+def flight_heights(flights: list[tuple], beats: np.ndarray, end: float = math.inf) -> np.ndarray:
+    """How far `(n,)` metres the pelvis is above the path of its keys at
+    `beats` from the flights `(takeoff, landing, rise)` (beats, metres): the
+    ballistic arc in the air, and the legs' give (JUMP_GIVE) around it, the
+    motion ending at `end`."""
+    beats = np.asarray(beats, dtype=float)
+    out = np.zeros(beats.size)
+    for t0, t1, h, v, before, after in _gives(flights, end):
+        near = np.flatnonzero((beats > t0 - before) & (beats < t1 + after))
+        if near.size == 0:
+            continue
+        x = beats[near]
+        f = (x - t0) / (t1 - t0)
+        part = 4.0 * h * f * (1.0 - f)
+        if before > 0.0:
+            u = (x - (t0 - before)) / before  # 0 → 1 before the takeoff
+            part = np.where(x < t0, v * before * u * u * (u - 1.0), part)
+        if after > 0.0:
+            w = (x - t1) / after  # 0 → 1 after the landing
+            part = np.where(x > t1, -v * after * w * (1.0 - w) ** 2, part)
+        out[near] += part
+    return out
+
+
+def flight_reach(flights: list[tuple], which: list[tuple]) -> list[tuple[float, float]]:
+    """The beats `(lo, hi)` over which each flight of `which` (among
+    `flights`) may shape `flight_heights`: its own arc and give, and the give
+    of the flights either side of it (whose room it shares)."""
+    order = sorted(f for f in flights if f[1] > f[0])
+
+    def reach(g: tuple) -> tuple[float, float]:
+        span = g[1] - g[0]
+        return g[0] - JUMP_GIVE * span, g[1] + JUMP_GIVE * span
+
+    out = []
+    for f in which:
+        lo, hi = reach(f) if f[1] > f[0] else (f[0], f[1])
+        before = [g for g in order if g[1] <= f[0] + 1e-12 and g != f]
+        after = [g for g in order if g[0] >= f[1] - 1e-12 and g != f]
+        if before:
+            prev = max(before, key=lambda g: g[1])
+            lo, hi = min(lo, prev[1]), max(hi, reach(prev)[1])
+        if after:
+            nxt = min(after, key=lambda g: g[0])
+            lo, hi = min(lo, reach(nxt)[0]), max(hi, nxt[0])
+        out.append((lo, hi))
+    return out
 
 
 def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> SupportSamples:
@@ -1843,7 +1893,7 @@ def sample_plan(plan: FootstepPlan, beats: np.ndarray, pelvis: bool = True) -> S
         f = (beats[inside] - t0) / (t1 - t0)
         rise[inside] += 4.0 * h * f * (1.0 - f)
     if at is not None:
-        at[:, 1] += flight_heights(plan.flights, beats)
+        at[:, 1] += flight_heights(plan.flights, beats, plan.length)
     ground, yaw, releve, lift, planted, toe_up = {}, {}, {}, {}, {}, {}
     for s, segments in plan.feet.items():
         seg = foot_arrays(plan, s)

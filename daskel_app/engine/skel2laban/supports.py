@@ -273,7 +273,7 @@ def jump_give(near: dict[str, np.ndarray], fps: float) -> np.ndarray:
         seconds = (b - a) / fps
         runs.append((float(a), float(b), min(GRAVITY * seconds * seconds / 8.0, MAX_FLIGHT_RISE)))
     frames = np.arange(air.size, dtype=float)
-    return np.maximum(-flight_heights(runs, frames), 0.0)
+    return np.maximum(-flight_heights(runs, frames, float(air.size - 1)), 0.0)
 
 
 def flights(feet: FeetState) -> list[tuple[int, int]]:
