@@ -681,6 +681,12 @@ def solve_limb(
     free_end = None if end is None else np.isnan(end).any(axis=-1)
     pulls = end is not None and end_limit is not None and not np.all(free_end)
     ahead = None  # rows whose following lower segment turns ahead, and their turn
+
+    def turn_ahead(rows: np.ndarray) -> np.ndarray:  # `_turn_ahead` of these rows
+        side = None if front is None else front[rows]
+        args = (rest_hinge[rows], side, up[rows], limit, toward[rows], end_limit)
+        return _turn_ahead(upper[rows], normalize(end[rows]), rest_upper[rows], *args)
+
     following = None  # the rows whose lower segment follows the upper one
     if lower is None or np.isnan(lower).any():
         following = np.ones(n, dtype=bool) if lower is None else np.isnan(lower).any(axis=-1)
@@ -688,10 +694,8 @@ def solve_limb(
         if pulls and np.any(following & ~free_end):
             # the lower segment swung round the upper one toward its end's plane
             rows = np.flatnonzero(following & ~free_end)
-            side = None if front is None else front[rows]
-            args = (rest_upper[rows], rest_hinge[rows], side, up[rows], limit, toward[rows])
             u, f = upper[rows], np.broadcast_to(follow, upper.shape)[rows]
-            ahead = rows, _turn_ahead(u, normalize(end[rows]), *args, end_limit)
+            ahead = rows, turn_ahead(rows)
             follow = np.array(follow, dtype=float)  # a copy (it may be `upper`)
             follow[rows] = apply(axis_angle_matrix(u, ahead[1]), f)
         if lower is None:
@@ -710,9 +714,7 @@ def solve_limb(
             blending &= ~following
         if np.any(blending):
             rows = np.flatnonzero(blending)
-            side = None if front is None else front[rows]
-            args = (rest_upper[rows], rest_hinge[rows], side, up[rows], limit, toward[rows])
-            leaving = rows, _turn_ahead(upper[rows], normalize(end[rows]), *args, end_limit)
+            leaving = rows, turn_ahead(rows)
     way = lower  # a half turn goes the way that swings this through `toward`
     if pulls:
         e = normalize(np.where(free_end[:, None], lower, end))
