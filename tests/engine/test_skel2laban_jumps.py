@@ -215,3 +215,20 @@ def test_runs_come_back_step_for_step(support, gap, bpm):
     score = jumps([LEFT, RIGHT] * 4, [10] + [11] * 7, bpm, support=support, gap=gap)
     notated = motion_to_score(score_to_motion(score, fps=FPS), bpm=bpm)
     assert_same_supports(supports(score), supports(notated), GRID)
+
+
+def test_a_low_landing_reads_low_from_its_first_frame():
+    """Found by review: a plié on the left foot, a small jump onto both feet
+    landing low forward. The legs meet the floor nearly straight, then sink
+    into the landing's give, which Skel2Laban discounts (a jump's own plié):
+    the first 1/8 beat read as a middle step forward, then a low support in
+    place. A support's frames in a give read low where its held part does."""
+    moves = [
+        Movement("support_left", 19, 0.0, 2.0),
+        Movement("support_left", 20, 2.25, 2.0),
+        Movement("support_right", 20, 2.25, 2.0),
+    ]
+    score = Score("a low landing", 60, 4, moves)
+    back = motion_to_score(score_to_motion(score, fps=30), bpm=60)
+    got = [(m.part, m.code) for m in back if m.part.startswith("support_")]
+    assert got == [("support_left", 19), ("support_left", 20), ("support_right", 20)]

@@ -1809,7 +1809,7 @@ JUMP_GIVE = 0.75
 JUMP_GIVE_DEPTH = 0.15
 
 
-def _gives(
+def flight_gives(
     flights: list[tuple], end: float
 ) -> list[tuple[float, float, float, float, float, float]]:
     """Per flight (in time order): `(t0, t1, rise, v, before, after)`, its
@@ -1837,7 +1837,7 @@ def flight_heights(flights: list[tuple], beats: np.ndarray, end: float = math.in
     motion ending at `end`."""
     beats = np.asarray(beats, dtype=float)
     out = np.zeros(beats.size)
-    for t0, t1, h, v, before, after in _gives(flights, end):
+    for t0, t1, h, v, before, after in flight_gives(flights, end):
         near = np.flatnonzero((beats > t0 - before) & (beats < t1 + after))
         if near.size == 0:
             continue

@@ -308,7 +308,7 @@ def _phase_paths(sig: BodySignals, feet: FeetState) -> list:
         grounded[t:land] = False
     # and so does the legs' give into a takeoff and out of a landing (the
     # flight's speed taken up and given back, from and to its ends)
-    grounded &= jump_give(feet.near, sig.fps) <= 0.0
+    grounded &= jump_give(feet.near, sig.fps)[0] <= 0.0
     flying = not grounded.all()
     units = [_unit(v) for p, v in sig.lines.items() if p not in leg_parts]
     columns = [np.concatenate([*units, sig.pelvis[:, [0, 2] if flying else [0, 1, 2]]], axis=1)]

@@ -24,6 +24,7 @@ from daskel_app.engine.laban2skel.footsteps import (
     CROSS_CLEARANCE,
     CROSS_GAP,
     MAX_FLIGHT_RISE,
+    flight_gives,
     flight_heights,
 )
 from daskel_app.engine.skel2laban.body import SIDES, BodySignals
@@ -40,6 +41,7 @@ RELEVE_RAISE = 0.03  # metres the ankle rises above standing: high
 # straight as the stance lets it be to that, and by PLIE_MARGIN more than the
 # stance needs at least; a standing leg is within 1%.
 PLIE_SHORTENING = 0.10
+HELD_SECONDS = 0.15  # of a support outside a jump's give, whose level then is all of it
 PLIE_MARGIN = 0.02
 PLACE_RADIUS = 0.07  # metres of travel under which a step is in place
 TRAVEL = 0.04  # metres the pelvis moves for a weight transfer
@@ -187,7 +189,7 @@ def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | N
         contact[s] = near & (speed < CONTACT_SPEED)
         near_floor[s] = near
         level[s] = np.where(raise_ankle > RELEVE_RAISE, 0, 1)
-    give = jump_give(near_floor, sig.fps)
+    give, giving = jump_give(near_floor, sig.fps)
     ground = sig.pelvis * np.array([1.0, 0.0, 1.0])
     # where each ball stands from the centre, body-facing, read off the first frame
     offsets = {
@@ -220,6 +222,7 @@ def read_feet(sig: BodySignals, rest_heights: dict[str, tuple[float, float]] | N
         needed = leg_shortening(feet[s], np.maximum(room, 0.0))
         limit = np.maximum(0.5 * (needed + PLIE_SHORTENING), needed + PLIE_MARGIN)
         level[s] = np.where((level[s] == 1) & (bent > limit), 2, level[s])
+        level[s] = _held_levels(level[s], contact[s], giving, round(HELD_SECONDS * sig.fps))
     estimates = _uncrossed(feet, estimates, c, sn, contact)
     wl, wr = weight["left"][:, None], weight["right"][:, None]
     count = wl.astype(float) + wr
@@ -260,20 +263,57 @@ def swing_frames(sig: BodySignals, feet: FeetState) -> dict[str, np.ndarray]:
     return out
 
 
-def jump_give(near: dict[str, np.ndarray], fps: float) -> np.ndarray:
+def jump_give(near: dict[str, np.ndarray], fps: float) -> tuple[np.ndarray, np.ndarray]:
     """How far `(frames,)` metres a jump's legs give (footsteps.flight_heights,
     Laban2Skel's give: the dip into the takeoff and the landing) at each frame,
-    from the flights the feet near the floor show: the plié a jump takes off
-    from and lands in is the jump's own (a notator writes sautés at middle
-    level, its demi-plié understood), not a low support."""
+    from the flights the feet near the floor show, and `(frames,)` bool the
+    frames of those gives (a landing's from its first frame on the floor, a
+    takeoff's up to its last): the plié a jump takes off from and lands in is
+    the jump's own (a notator writes sautés at middle level, its demi-plié
+    understood), not a low support."""
     air = ~(near["left"] | near["right"])
     edges = np.flatnonzero(np.diff(np.concatenate([[0], air.astype(np.int8), [0]])))
     runs = []
     for a, b in zip(edges[::2], edges[1::2], strict=True):  # runs, not frames
         seconds = (b - a) / fps
         runs.append((float(a), float(b), min(GRAVITY * seconds * seconds / 8.0, MAX_FLIGHT_RISE)))
+    end = float(air.size - 1)
     frames = np.arange(air.size, dtype=float)
-    return np.maximum(-flight_heights(runs, frames, float(air.size - 1)), 0.0)
+    inside = np.zeros(air.size, dtype=bool)
+    for t0, t1, _, _, before, after in flight_gives(runs, end):
+        inside |= ((frames >= t0 - before) & (frames < t0)) | (
+            (frames >= t1) & (frames <= t1 + after)
+        )
+    return np.maximum(-flight_heights(runs, frames, end), 0.0), inside
+
+
+def _held_levels(
+    level: np.ndarray, contact: np.ndarray, give: np.ndarray, least: int
+) -> np.ndarray:
+    """`level` `(frames,)` with the frames of a jump's give (`give`, bool) read
+    middle that share a contact run with at least `least` frames outside any
+    give read low where the nearest of those is: a low support's level is its
+    held part's, not its landing's (the legs straighten to meet the floor,
+    then sink into the give, which is discounted: a low landing read a short
+    middle support, then the low one)."""
+    out = level.copy()
+    on = contact.astype(np.int8)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], on, [0]])))
+    for a, b in zip(edges[::2], edges[1::2], strict=True):  # contact runs, not frames
+        idx = np.arange(a, b)
+        gave = give[a:b]
+        if not gave.any() or np.count_nonzero(~gave) < least:
+            continue
+        held = idx[~gave]
+        moved = idx[gave]
+        k = np.clip(np.searchsorted(held, moved), 1, held.size) - 1
+        right = np.minimum(k + 1, held.size - 1)
+        nearest = np.where(
+            np.abs(held[right] - moved) < np.abs(held[k] - moved), held[right], held[k]
+        )
+        low = (level[moved] == 1) & (level[nearest] == 2)
+        out[moved[low]] = 2
+    return out
 
 
 def flights(feet: FeetState) -> list[tuple[int, int]]:
