@@ -29,6 +29,7 @@ from daskel_app.engine.session import LiveSession
 from daskel_app.notation.score import Movement, Score
 from daskel_app.notation.symbols import turn_code
 from daskel_app.skeleton.dancer import default_skeleton
+from tests.engine.test_foot_smoothness import knee_bends
 from tests.engine.test_session import assert_same_motion
 from tests.engine.test_skel2laban_jumps import (
     BOTH,
@@ -692,15 +693,7 @@ def test_a_give_stays_on_its_own_supports_and_within_a_plie(key):
         assert -2.0 * fit[0] == pytest.approx(8.0 * rise / (t * t), rel=0.02), t0
         assert np.abs(np.polyval(fit, seconds) - y[frames]).max() < 1e-3, t0
     p = motion.world_positions()
-    names = motion.joint_names
-    for s in ("Left", "Right"):
-        hip, knee, ankle = (names.index(s + j) for j in ("UpLeg", "Leg", "Foot"))
-        assert np.all(p[:, knee, 1] < y), s
-        thigh, shin = p[:, hip] - p[:, knee], p[:, ankle] - p[:, knee]
-        cos = (
-            np.sum(thigh * shin, axis=1)
-            / np.linalg.norm(thigh, axis=1)
-            / np.linalg.norm(shin, axis=1)
-        )
-        bend = 180.0 - np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
-        assert bend.max() < 120.0, (s, bend.max())
+    rig = Rig(motion.skeleton)
+    for side, bend in knee_bends(motion).items():
+        assert np.all(p[:, rig.legs[side].middle, 1] < y), side
+        assert bend.max() < 120.0, (side, bend.max())
